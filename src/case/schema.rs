@@ -1,0 +1,211 @@
+//! The case file as written by the user: every key, its type, and nothing else
+//! (`deny_unknown_fields` everywhere). Meaning, units and defaults: docs/case-format.md.
+//! Resolution into a validated [`crate::case::Scene`] happens in `resolve.rs`.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    #[serde(default)]
+    pub title: Option<String>,
+    pub domain: DomainSpec,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub trapping: KindDefaults,
+    #[serde(default)]
+    pub moving: KindDefaults,
+    #[serde(default)]
+    pub particles: Vec<ParticleSpec>,
+    #[serde(default)]
+    pub contact: ContactSpec,
+    #[serde(default)]
+    pub fluid: Option<FluidSpec>,
+    #[serde(default)]
+    pub solver: SolverSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    pub size: [f64; 2],
+    #[serde(default)]
+    pub gravity: [f64; 2],
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub end: f64,
+    pub output_interval: f64,
+    /// Upper bound on the time step [s]; the clock may take smaller steps.
+    #[serde(default)]
+    pub max_dt: Option<f64>,
+}
+
+/// Defaults shared by every particle of one kind (`[trapping]` or `[moving]`).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct KindDefaults {
+    pub diameter: Option<f64>,
+    pub density: Option<f64>,
+    pub stiffness: Option<f64>,
+    pub damping_ratio: Option<f64>,
+    pub damping: Option<f64>,
+    pub rest_length: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    Trapping,
+    Moving,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Trapping => "trapping",
+            Kind::Moving => "moving",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    pub kind: Kind,
+    pub center: [f64; 2],
+    #[serde(default)]
+    pub anchor: Option<[f64; 2]>,
+    #[serde(default)]
+    pub velocity: Option<[f64; 2]>,
+    #[serde(default)]
+    pub diameter: Option<f64>,
+    #[serde(default)]
+    pub density: Option<f64>,
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+    #[serde(default)]
+    pub damping_ratio: Option<f64>,
+    #[serde(default)]
+    pub damping: Option<f64>,
+    #[serde(default)]
+    pub rest_length: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactModel {
+    #[default]
+    Rapier,
+    Dem,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    #[serde(default = "default_restitution")]
+    pub restitution: f64,
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+    #[serde(default)]
+    pub model: ContactModel,
+    /// DEM normal stiffness k_n [N/m per unit depth]; default derived from the particles.
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+}
+
+fn default_restitution() -> f64 {
+    0.5
+}
+fn default_friction() -> f64 {
+    0.3
+}
+
+impl Default for ContactSpec {
+    fn default() -> Self {
+        ContactSpec {
+            restitution: default_restitution(),
+            friction: default_friction(),
+            model: ContactModel::Rapier,
+            stiffness: None,
+        }
+    }
+}
+
+/// How Eq. 7 (the trapping spring–dashpot) is integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpringIntegrator {
+    /// Our own RK4 integration of Eq. 7 (+ gravity, fluid force) over each step,
+    /// handed to rapier as position offset and end-of-step velocity.
+    #[default]
+    Exact,
+    /// rapier's `SpringJoint` (backward Euler per substep; first order). Kept as the
+    /// measured baseline of docs/validation.md.
+    RapierJoint,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    #[serde(default)]
+    pub spring: SpringIntegrator,
+    /// rapier's `num_solver_iterations` (TGS substeps per step).
+    #[serde(default = "default_rapier_substeps")]
+    pub rapier_substeps: usize,
+}
+
+fn default_rapier_substeps() -> usize {
+    4
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            spring: SpringIntegrator::Exact,
+            rapier_substeps: default_rapier_substeps(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Walls {
+    #[default]
+    FreeSlip,
+    NoSlip,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseSpec {
+    pub density: f64,
+    #[serde(default)]
+    pub viscosity: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidSpec {
+    pub cells: [usize; 2],
+    #[serde(default)]
+    pub walls: Walls,
+    #[serde(default)]
+    pub cfl: Option<f64>,
+    pub liquid: PhaseSpec,
+    pub gas: PhaseSpec,
+    #[serde(default)]
+    pub liquid_boxes: Vec<BoxSpec>,
+    /// Relative residual of the pressure solve.
+    #[serde(default)]
+    pub pressure_tolerance: Option<f64>,
+}

@@ -1,0 +1,126 @@
+//! The `/scene` channel: the box, each particle as a flat disk coloured by kind, and each
+//! trapping particle's anchor and spring. Entity ids are stable across frames.
+
+use crate::case::Kind;
+use crate::sim::Simulation;
+use crate::summary::Frame;
+use foxglove::messages::{
+    Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate,
+    Timestamp, Vector3,
+};
+
+pub const FRAME_ID: &str = "world";
+
+fn timestamp(t: f64) -> Timestamp {
+    let ns = super::sim_nanos(t);
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+fn pose(x: f64, y: f64, angle: f64) -> Pose {
+    let h = 0.5 * angle;
+    Pose {
+        position: Some(Vector3 { x, y, z: 0.0 }),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: h.sin(),
+            w: h.cos(),
+        }),
+    }
+}
+
+fn color(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
+}
+
+pub fn kind_color(kind: Kind) -> Color {
+    match kind {
+        Kind::Trapping => color(0.55, 0.55, 0.55, 1.0),
+        Kind::Moving => color(0.85, 0.1, 0.1, 1.0),
+    }
+}
+
+fn point(x: f64, y: f64) -> Point3 {
+    Point3 { x, y, z: 0.0 }
+}
+
+fn entity(id: String, t: f64) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(timestamp(t)),
+        frame_id: FRAME_ID.to_string(),
+        id,
+        ..Default::default()
+    }
+}
+
+fn line(kind: i32, points: Vec<Point3>, thickness: f64, c: Color) -> LinePrimitive {
+    LinePrimitive {
+        r#type: kind,
+        pose: Some(pose(0.0, 0.0, 0.0)),
+        thickness,
+        scale_invariant: true,
+        points,
+        color: Some(c),
+        ..Default::default()
+    }
+}
+
+pub fn scene_update(sim: &Simulation, frame: &Frame) -> SceneUpdate {
+    let [w, h] = sim.scene.size;
+    let mut entities = Vec::with_capacity(1 + 2 * frame.particles.len());
+    let mut walls = entity("box".into(), frame.t);
+    let corners = vec![point(0.0, 0.0), point(w, 0.0), point(w, h), point(0.0, h)];
+    walls
+        .lines
+        .push(line(1, corners, 2.0, color(0.0, 0.0, 0.0, 1.0)));
+    entities.push(walls);
+    for (p, spec) in frame.particles.iter().zip(&sim.scene.particles) {
+        let mut e = entity(format!("particle/{}", p.id), frame.t);
+        e.cylinders.push(CylinderPrimitive {
+            pose: Some(pose(p.x, p.y, p.angle)),
+            size: Some(Vector3 {
+                x: spec.diameter,
+                y: spec.diameter,
+                z: 0.01 * spec.diameter,
+            }),
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: Some(kind_color(spec.kind)),
+        });
+        // A radius line shows the rotation.
+        let (c, s) = (p.angle.cos(), p.angle.sin());
+        let r = 0.5 * spec.diameter;
+        e.lines.push(line(
+            0,
+            vec![point(p.x, p.y), point(p.x + r * c, p.y + r * s)],
+            1.0,
+            color(0.1, 0.1, 0.1, 1.0),
+        ));
+        entities.push(e);
+        if let Some([ax, ay]) = spec.anchor {
+            let mut a = entity(format!("spring/{}", p.id), frame.t);
+            a.lines.push(line(
+                0,
+                vec![point(ax, ay), point(p.x, p.y)],
+                1.5,
+                color(0.0, 0.0, 0.0, 1.0),
+            ));
+            a.cylinders.push(CylinderPrimitive {
+                pose: Some(pose(ax, ay, 0.0)),
+                size: Some(Vector3 {
+                    x: 0.2 * spec.diameter,
+                    y: 0.2 * spec.diameter,
+                    z: 0.02 * spec.diameter,
+                }),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: Some(color(0.0, 0.0, 0.0, 1.0)),
+            });
+            entities.push(a);
+        }
+    }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}

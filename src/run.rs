@@ -1,0 +1,157 @@
+//! One run of a case, as the command line does it: load, record, simulate, summarise.
+//! Errors are values here; `main` alone turns them into messages and exit codes.
+
+use crate::case::{self, LoadedCase};
+use crate::record::Recorder;
+use crate::sim::{FrameSink, Simulation, Stop};
+use crate::summary::{Frame, Summary};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub case: PathBuf,
+    pub out: Option<PathBuf>,
+    pub summary: Option<PathBuf>,
+    pub sets: Vec<String>,
+    pub quiet: bool,
+    /// Show a progress bar (the caller decides: stderr is a terminal and not quiet).
+    pub progress: bool,
+}
+
+#[derive(Debug)]
+pub enum RunError {
+    /// Bad input: nothing was written (exit code 2).
+    Input(String),
+    /// The run failed or was interrupted; outputs are valid up to the last good frame.
+    Stopped { stop: Stop, outputs: Outputs },
+    /// Writing an output failed.
+    Output(String),
+}
+
+#[derive(Debug, Clone)]
+pub struct Outputs {
+    pub mcap: PathBuf,
+    pub summary: Option<PathBuf>,
+}
+
+/// The default recording path: `out/<case file stem>.mcap`.
+pub fn default_mcap_path(case: &Path) -> PathBuf {
+    let stem = case
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("out").join(format!("{stem}.mcap"))
+}
+
+struct Collector {
+    frames: Vec<Frame>,
+}
+
+impl FrameSink for Collector {
+    fn frame(&mut self, _sim: &Simulation, frame: &Frame) {
+        self.frames.push(frame.clone());
+    }
+}
+
+struct Progress {
+    bar: indicatif::ProgressBar,
+    started: Instant,
+}
+
+impl FrameSink for Progress {
+    fn frame(&mut self, sim: &Simulation, frame: &Frame) {
+        let rate = sim.steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_position((frame.t * 1e6) as u64);
+        self.bar
+            .set_message(format!("t = {:.4} s, {:.0} steps/s", frame.t, rate));
+    }
+}
+
+struct Sinks<'a>(Vec<&'a mut dyn FrameSink>);
+
+impl FrameSink for Sinks<'_> {
+    fn frame(&mut self, sim: &Simulation, frame: &Frame) {
+        for s in self.0.iter_mut() {
+            s.frame(sim, frame);
+        }
+    }
+}
+
+/// Loads and validates a case; no file is touched.
+pub fn load(opts: &RunOptions) -> Result<LoadedCase, RunError> {
+    case::load(&opts.case, &opts.sets).map_err(|e| RunError::Input(e.to_string()))
+}
+
+/// Runs a loaded case to its end (or until it fails or `interrupt` is set).
+pub fn execute(
+    opts: &RunOptions,
+    case: LoadedCase,
+    interrupt: &AtomicBool,
+) -> Result<(Summary, Outputs), RunError> {
+    let mcap = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| default_mcap_path(&opts.case));
+    let mut recorder = Recorder::create(&mcap, &case).map_err(RunError::Output)?;
+    let started = Instant::now();
+    let mut sim = Simulation::new(case.scene.clone());
+    let mut collector = Collector { frames: Vec::new() };
+    let mut progress = opts.progress.then(|| {
+        let bar = indicatif::ProgressBar::new((case.scene.end_time * 1e6) as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} (ETA {eta})")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Progress { bar, started }
+    });
+    let result = {
+        let mut sinks: Vec<&mut dyn FrameSink> = vec![&mut recorder, &mut collector];
+        if let Some(p) = progress.as_mut() {
+            sinks.push(p);
+        }
+        sim.run(&mut Sinks(sinks), interrupt)
+    };
+    if let Some(p) = progress {
+        p.bar.finish_and_clear();
+    }
+    let (status, failure) = match &result {
+        Ok(()) => ("completed", None),
+        Err(Stop::Failed(why)) => ("failed", Some(why.clone())),
+        Err(Stop::Interrupted) => (
+            "interrupted",
+            Some(format!("interrupted (SIGINT) at t = {:.6} s", sim.t)),
+        ),
+    };
+    let summary = Summary {
+        case: case.path.clone(),
+        title: case.scene.title.clone(),
+        status: status.to_string(),
+        failure,
+        end_time: sim.t,
+        steps: sim.steps,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        particles: sim.particle_info(),
+        retention: None,
+        frames: collector.frames,
+    };
+    let mcap = recorder.finish().map_err(RunError::Output)?;
+    if let Some(path) = &opts.summary {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| RunError::Output(format!("cannot create {}: {e}", dir.display())))?;
+        }
+        summary
+            .write(path)
+            .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let outputs = Outputs {
+        mcap,
+        summary: opts.summary.clone(),
+    };
+    match result {
+        Ok(()) => Ok((summary, outputs)),
+        Err(stop) => Err(RunError::Stopped { stop, outputs }),
+    }
+}
