@@ -1,6 +1,7 @@
 //! The simulation: owns the parts and advances them in the order of one coupled step.
 
 use crate::bodies::Bodies;
+use crate::fluid::Fluid;
 use crate::case::{Kind, Scene};
 use crate::summary::{Frame, ParticleFrame, ParticleInfo};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,10 +20,15 @@ pub enum Stop {
     Interrupted,
 }
 
+/// A fluid speed beyond this is taken as a blow-up [m/s] (the dam-break surge is 3.5 m/s).
+pub const FLUID_SPEED_LIMIT: f64 = 1.0e3;
+
 pub struct Simulation {
     pub scene: Scene,
     /// `None` when the case has no particles: no rigid-body world at all.
     pub bodies: Option<Bodies>,
+    /// `None` when the case has no `[fluid]`: no grid at all.
+    pub fluid: Option<Fluid>,
     pub t: f64,
     pub steps: u64,
     last_dt: f64,
@@ -34,10 +40,12 @@ pub struct Simulation {
 impl Simulation {
     pub fn new(scene: Scene) -> Self {
         let bodies = (!scene.particles.is_empty()).then(|| Bodies::new(&scene));
+        let fluid = scene.fluid.as_ref().map(|f| Fluid::new(f, scene.size, scene.gravity));
         let n = scene.particles.len();
         Simulation {
             scene,
             bodies,
+            fluid,
             t: 0.0,
             steps: 0,
             last_dt: 0.0,
@@ -64,7 +72,10 @@ impl Simulation {
 
     /// The time step: every limit that applies, then shortened to land on the next frame.
     fn next_dt(&self) -> f64 {
-        let dt = self.scene.max_dt;
+        let mut dt = self.scene.max_dt;
+        if let Some(f) = &self.fluid {
+            dt = dt.min(f.stable_dt());
+        }
         let remaining = self.frame_time(self.next_frame) - self.t;
         if remaining <= dt * (1.0 + 1e-9) {
             remaining
@@ -78,6 +89,9 @@ impl Simulation {
     /// One coupled step (method.md, "How the solid and the fluid are coupled").
     pub fn step(&mut self) -> Result<(), Stop> {
         let dt = self.next_dt();
+        if let Some(fluid) = &mut self.fluid {
+            fluid.step(dt); // Eqs. 1–3
+        }
         if let Some(bodies) = &mut self.bodies {
             bodies.advance(dt); // Eqs. 5–9
         }
@@ -92,6 +106,9 @@ impl Simulation {
 
     /// Stops a run that went unstable, naming what, where and when.
     fn check(&mut self) -> Result<(), Stop> {
+        if let Some(why) = self.fluid.as_ref().and_then(|f| f.diagnose(FLUID_SPEED_LIMIT)) {
+            return Err(Stop::Failed(format!("{why} at t = {:.6} s (step {})", self.t, self.steps)));
+        }
         let Some(bodies) = &self.bodies else {
             return Ok(());
         };
@@ -141,13 +158,17 @@ impl Simulation {
             }
             kinetic_energy += b.kinetic_energy();
         }
+        let fluid = self.fluid.as_ref();
+        if let Some(f) = fluid {
+            kinetic_energy += f.kinetic_energy();
+        }
         Frame {
             t: self.t,
             dt: self.last_dt,
             kinetic_energy,
-            liquid_volume: None,
-            front_x: None,
-            max_speed: None,
+            liquid_volume: fluid.map(Fluid::liquid_volume),
+            front_x: fluid.map(Fluid::front_x),
+            max_speed: fluid.map(Fluid::max_speed),
             particles,
         }
     }

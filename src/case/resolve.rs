@@ -353,11 +353,11 @@ fn check_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<(), CaseError> {
         ));
     }
     if let Some(cfl) = f.cfl {
-        if !(cfl.is_finite() && cfl > 0.0 && cfl <= 1.0) {
+        if !(cfl.is_finite() && cfl > 0.0 && cfl <= 0.5) {
             return Err(CaseError::invalid(
                 "fluid.cfl",
                 format!(
-                    "must lie in (0, 1]: the geometric VOF is bounded only up to CFL 1 (got {cfl})"
+                    "must lie in (0, 0.5]: the split geometric VOF stays bounded only for a CFL number of at most 1/2 (got {cfl})"
                 ),
             ));
         }

@@ -1,0 +1,139 @@
+//! Momentum advection, the ∂(u_i u_j)/∂x_j of Eq. 2, in conservative form and consistent
+//! with the VOF mass transport (Rudman 1998; Weymouth & Yue's fluxes): the mass crossing
+//! each face of a staggered momentum cell is built from the same liquid fluxes that moved
+//! φ, so momentum is carried by exactly the mass that moved. At a density ratio of 1000
+//! this is what keeps heavy-liquid momentum from being dumped into light gas cells (the
+//! blow-ups of non-conservative schemes after the dam-break wall impact).
+//!
+//!   (ρu)ⁿ⁺¹ = ρⁿ_u uⁿ − Σ_faces M_f ũ_f,    uⁿ⁺¹ = (ρu)ⁿ⁺¹ / ρⁿ⁺¹_u
+//!
+//! M_f: the mass per unit depth through a face of the u- (or v-) control volume over the
+//! step, the mean of the two cell-face mass fluxes it spans; ũ_f: u at that face from a
+//! van Leer limited upwind-biased interpolation (second order, bounded).
+
+use super::grid::Grid;
+
+/// van Leer limiter ψ(r) = (r + |r|)/(1 + |r|).
+#[inline]
+fn van_leer(r: f64) -> f64 {
+    (r + r.abs()) / (1.0 + r.abs())
+}
+
+/// Face value between `up` and `down` (flow from up to down), `far` one further upwind.
+#[inline]
+fn limited(far: f64, up: f64, down: f64) -> f64 {
+    let delta = down - up;
+    if delta == 0.0 {
+        return up;
+    }
+    up + 0.5 * van_leer((up - far) / delta) * delta
+}
+
+pub struct Momentum {
+    /// Mass fluxes through cell faces over the step [kg/m³ × fraction of h²].
+    mass_x: Vec<f64>,
+    mass_y: Vec<f64>,
+    u_new: Vec<f64>,
+    v_new: Vec<f64>,
+}
+
+impl Momentum {
+    pub fn new(g: &Grid) -> Self {
+        Momentum {
+            mass_x: vec![0.0; g.u_faces()],
+            mass_y: vec![0.0; g.v_faces()],
+            u_new: vec![0.0; g.u_faces()],
+            v_new: vec![0.0; g.v_faces()],
+        }
+    }
+
+    /// Advances u, v by the advection term over `dt`, given the VOF liquid fluxes of the
+    /// step and the cell densities before (`rho_old`) and after (`rho_new`) it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advect(
+        &mut self,
+        g: &Grid,
+        u: &mut [f64],
+        v: &mut [f64],
+        liquid_flux_x: &[f64],
+        liquid_flux_y: &[f64],
+        rho_old: &[f64],
+        rho_new: &[f64],
+        rho_liquid: f64,
+        rho_gas: f64,
+        dt: f64,
+    ) {
+        let (nx, ny) = (g.nx, g.ny);
+        let k = dt / g.h;
+        // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume.
+        for f in 0..g.u_faces() {
+            let sigma = u[f] * k;
+            self.mass_x[f] = rho_liquid * liquid_flux_x[f] + rho_gas * (sigma - liquid_flux_x[f]);
+        }
+        for f in 0..g.v_faces() {
+            let sigma = v[f] * k;
+            self.mass_y[f] = rho_liquid * liquid_flux_y[f] + rho_gas * (sigma - liquid_flux_y[f]);
+        }
+        let clamp_i = |i: isize, n: usize| i.clamp(0, n as isize) as usize;
+
+        // u control volumes: interior faces i = 1..nx-1, spanning cells i-1 and i.
+        self.u_new.copy_from_slice(u);
+        for j in 0..ny {
+            for i in 1..nx {
+                let uf = |a: isize| u[g.u(clamp_i(a, nx), j)];
+                // x-fluxes at the centres of cells i-1 (west) and i (east)
+                let mut out = 0.0;
+                for (cell, sign) in [(i - 1, -1.0), (i, 1.0)] {
+                    let m = 0.5 * (self.mass_x[g.u(cell, j)] + self.mass_x[g.u(cell + 1, j)]);
+                    let (c0, c1) = (cell as isize, cell as isize + 1);
+                    let val = if m >= 0.0 { limited(uf(c0 - 1), uf(c0), uf(c1)) } else { limited(uf(c1 + 1), uf(c1), uf(c0)) };
+                    out += sign * m * val;
+                }
+                // y-fluxes at the corners (i, j) and (i, j+1); zero on the floor and lid
+                for (row, sign) in [(j, -1.0), (j + 1, 1.0)] {
+                    if row == 0 || row == ny {
+                        continue;
+                    }
+                    let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
+                    let uc = |b: isize| u[g.u(i, b.clamp(0, ny as isize - 1) as usize)];
+                    let (r0, r1) = (row as isize - 1, row as isize);
+                    let val = if m >= 0.0 { limited(uc(r0 - 1), uc(r0), uc(r1)) } else { limited(uc(r1 + 1), uc(r1), uc(r0)) };
+                    out += sign * m * val;
+                }
+                let m_old = 0.5 * (rho_old[g.c(i - 1, j)] + rho_old[g.c(i, j)]);
+                let m_new = 0.5 * (rho_new[g.c(i - 1, j)] + rho_new[g.c(i, j)]);
+                self.u_new[g.u(i, j)] = (m_old * u[g.u(i, j)] - out) / m_new;
+            }
+        }
+
+        // v control volumes: interior faces j = 1..ny-1, spanning cells j-1 and j.
+        self.v_new.copy_from_slice(v);
+        for j in 1..ny {
+            for i in 0..nx {
+                let vf = |b: isize| v[g.v(i, clamp_i(b, ny))];
+                let mut out = 0.0;
+                for (cell, sign) in [(j - 1, -1.0), (j, 1.0)] {
+                    let m = 0.5 * (self.mass_y[g.v(i, cell)] + self.mass_y[g.v(i, cell + 1)]);
+                    let (c0, c1) = (cell as isize, cell as isize + 1);
+                    let val = if m >= 0.0 { limited(vf(c0 - 1), vf(c0), vf(c1)) } else { limited(vf(c1 + 1), vf(c1), vf(c0)) };
+                    out += sign * m * val;
+                }
+                for (col, sign) in [(i, -1.0), (i + 1, 1.0)] {
+                    if col == 0 || col == nx {
+                        continue;
+                    }
+                    let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
+                    let vc = |a: isize| v[g.v(a.clamp(0, nx as isize - 1) as usize, j)];
+                    let (c0, c1) = (col as isize - 1, col as isize);
+                    let val = if m >= 0.0 { limited(vc(c0 - 1), vc(c0), vc(c1)) } else { limited(vc(c1 + 1), vc(c1), vc(c0)) };
+                    out += sign * m * val;
+                }
+                let m_old = 0.5 * (rho_old[g.c(i, j - 1)] + rho_old[g.c(i, j)]);
+                let m_new = 0.5 * (rho_new[g.c(i, j - 1)] + rho_new[g.c(i, j)]);
+                self.v_new[g.v(i, j)] = (m_old * v[g.v(i, j)] - out) / m_new;
+            }
+        }
+        u.copy_from_slice(&self.u_new);
+        v.copy_from_slice(&self.v_new);
+    }
+}

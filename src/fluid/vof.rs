@@ -1,0 +1,227 @@
+//! Eq. 3, ∂φ/∂t + ∂(φ u_j)/∂x_j = 0: geometric PLIC VOF with the conservative operator
+//! split of Weymouth & Yue (2010, J. Comput. Phys. 229:2853).
+//!
+//! Each step is two 1D sweeps (order alternating between steps). A sweep along d is
+//!   φ ← φ − (F_{+} − F_{−}) + c (σ_{+} − σ_{−}),   σ = u_d Δt / h,
+//! F = the liquid fraction of the cell area carried through a face (from the PLIC line of
+//! the donor cell), and c = 1 if φⁿ > ½ else 0, frozen for the whole step. The dilatation
+//! terms c(σ₊ − σ₋) of the two sweeps add up to c·Δt·∇·u = 0, so Σφ changes only by the
+//! divergence left by the pressure solve; with c frozen the sweeps stay bounded for
+//! per-direction CFL ≤ ½. Interface lines are reconstructed only in mixed cells.
+
+use super::grid::Grid;
+
+/// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
+const UNIFORM: f64 = 1e-12;
+
+/// Area fraction of the unit square where n_x x + n_y y ≤ α (any signs of n).
+/// Scardovelli & Zaleski (2000), 2D forms.
+pub fn unit_area(nx: f64, ny: f64, alpha: f64) -> f64 {
+    // Reflect to n ≥ 0 (x → 1 − x shifts α by −n_x), then normalise |n|₁ = 1.
+    let mut a = alpha - nx.min(0.0) - ny.min(0.0);
+    let (mx, my) = (nx.abs(), ny.abs());
+    let s = mx + my;
+    if s <= 0.0 {
+        return if a >= 0.0 { 1.0 } else { 0.0 };
+    }
+    a /= s;
+    if a <= 0.0 {
+        return 0.0;
+    }
+    if a >= 1.0 {
+        return 1.0;
+    }
+    let (m1, m2) = {
+        let (p, q) = (mx / s, my / s);
+        if p < q {
+            (p, q)
+        } else {
+            (q, p)
+        }
+    };
+    if a < m1 {
+        a * a / (2.0 * m1 * m2)
+    } else if a <= m2 {
+        (a - 0.5 * m1) / m2
+    } else {
+        let b = 1.0 - a;
+        1.0 - b * b / (2.0 * m1 * m2)
+    }
+}
+
+/// The line constant α with `unit_area(nx, ny, α) = phi`, inverse of [`unit_area`].
+pub fn line_constant(nx: f64, ny: f64, phi: f64) -> f64 {
+    let (mx, my) = (nx.abs(), ny.abs());
+    let s = mx + my;
+    let (m1, m2) = {
+        let (p, q) = (mx / s, my / s);
+        if p < q {
+            (p, q)
+        } else {
+            (q, p)
+        }
+    };
+    let v1 = 0.5 * m1 / m2;
+    let a = if phi < v1 {
+        (2.0 * m1 * m2 * phi).sqrt()
+    } else if phi <= 1.0 - v1 {
+        phi * m2 + 0.5 * m1
+    } else {
+        1.0 - (2.0 * m1 * m2 * (1.0 - phi)).sqrt()
+    };
+    a * s + nx.min(0.0) + ny.min(0.0)
+}
+
+/// The reconstructed interface of the mixed cells, kept between sweeps (no allocation).
+pub struct Vof {
+    normal_x: Vec<f64>,
+    normal_y: Vec<f64>,
+    alpha: Vec<f64>,
+    /// c of Weymouth & Yue: 1 where φⁿ > ½, frozen for the step.
+    compress: Vec<f64>,
+    /// Liquid fraction flux through each face in the last step (fraction of h²).
+    pub flux_x: Vec<f64>,
+    pub flux_y: Vec<f64>,
+    x_first: bool,
+}
+
+impl Vof {
+    pub fn new(g: &Grid) -> Self {
+        Vof {
+            normal_x: vec![0.0; g.cells()],
+            normal_y: vec![0.0; g.cells()],
+            alpha: vec![0.0; g.cells()],
+            compress: vec![0.0; g.cells()],
+            flux_x: vec![0.0; g.u_faces()],
+            flux_y: vec![0.0; g.v_faces()],
+            x_first: true,
+        }
+    }
+
+    /// Youngs' normal n = −∇φ (3×3 stencil, zero-gradient at walls) and α, mixed cells only.
+    fn reconstruct(&mut self, g: &Grid, phi: &[f64]) {
+        let (nx, ny) = (g.nx, g.ny);
+        for j in 0..ny {
+            let (jm, jp) = (j.saturating_sub(1), (j + 1).min(ny - 1));
+            for i in 0..nx {
+                let c = g.c(i, j);
+                let f = phi[c];
+                if f <= UNIFORM || f >= 1.0 - UNIFORM {
+                    continue;
+                }
+                let (im, ip) = (i.saturating_sub(1), (i + 1).min(nx - 1));
+                let p = |a: usize, b: usize| phi[g.c(a, b)];
+                let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm)) - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
+                let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp)) - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
+                let (mut mx, mut my) = (-gx, -gy);
+                if mx.abs() + my.abs() < 1e-14 {
+                    (mx, my) = (0.0, 1.0); // flat: liquid below
+                }
+                self.normal_x[c] = mx;
+                self.normal_y[c] = my;
+                self.alpha[c] = line_constant(mx, my, f);
+            }
+        }
+    }
+
+    /// Liquid fraction (of h²) leaving `donor` through a face moving σ (signed, in cell
+    /// widths); `along_x` selects the sweep direction.
+    #[inline]
+    fn face_flux(&self, phi: &[f64], donor: usize, sigma: f64, along_x: bool) -> f64 {
+        let f = phi[donor];
+        if f <= UNIFORM || f >= 1.0 - UNIFORM {
+            return sigma * f;
+        }
+        let (mut a, mut b) = (self.normal_x[donor], self.normal_y[donor]);
+        if !along_x {
+            std::mem::swap(&mut a, &mut b); // a = normal along the sweep
+        }
+        let alpha = self.alpha[donor];
+        let s = sigma.abs();
+        if sigma > 0.0 {
+            // slab [1 − σ, 1] along the sweep: n·x ≤ α with x = 1 − σ + σ x'
+            sigma * unit_area(a * s, b, alpha - a * (1.0 - s))
+        } else {
+            // slab [0, |σ|]
+            sigma * unit_area(a * s, b, alpha)
+        }
+    }
+
+    fn sweep(&mut self, g: &Grid, phi: &mut [f64], vel: &[f64], dt: f64, along_x: bool) {
+        self.reconstruct(g, phi);
+        let k = dt / g.h;
+        let (nx, ny) = (g.nx, g.ny);
+        if along_x {
+            for j in 0..ny {
+                for i in 1..nx {
+                    let sigma = vel[g.u(i, j)] * k;
+                    let donor = if sigma > 0.0 { g.c(i - 1, j) } else { g.c(i, j) };
+                    self.flux_x[g.u(i, j)] = self.face_flux(phi, donor, sigma, true);
+                }
+            }
+            for j in 0..ny {
+                for i in 0..nx {
+                    let (w, e) = (g.u(i, j), g.u(i + 1, j));
+                    let c = g.c(i, j);
+                    phi[c] += -(self.flux_x[e] - self.flux_x[w]) + self.compress[c] * (vel[e] - vel[w]) * k;
+                }
+            }
+        } else {
+            for j in 1..ny {
+                for i in 0..nx {
+                    let sigma = vel[g.v(i, j)] * k;
+                    let donor = if sigma > 0.0 { g.c(i, j - 1) } else { g.c(i, j) };
+                    self.flux_y[g.v(i, j)] = self.face_flux(phi, donor, sigma, false);
+                }
+            }
+            for j in 0..ny {
+                for i in 0..nx {
+                    let (s, n) = (g.v(i, j), g.v(i, j + 1));
+                    let c = g.c(i, j);
+                    phi[c] += -(self.flux_y[n] - self.flux_y[s]) + self.compress[c] * (vel[n] - vel[s]) * k;
+                }
+            }
+        }
+    }
+
+    /// Advances φ over `dt` with the face velocities `u`, `v` (divergence-free); leaves
+    /// the face fluxes in `flux_x`, `flux_y` for the mass-consistent momentum advection.
+    pub fn advect(&mut self, g: &Grid, phi: &mut [f64], u: &[f64], v: &[f64], dt: f64) {
+        for (c, &f) in self.compress.iter_mut().zip(phi.iter()) {
+            *c = if f > 0.5 { 1.0 } else { 0.0 };
+        }
+        if self.x_first {
+            self.sweep(g, phi, u, dt, true);
+            self.sweep(g, phi, v, dt, false);
+        } else {
+            self.sweep(g, phi, v, dt, false);
+            self.sweep(g, phi, u, dt, true);
+        }
+        self.x_first = !self.x_first;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_constant_inverts_unit_area() {
+        for &(nx, ny) in &[(0.3, 0.7), (-0.2, 0.9), (0.5, -0.5), (-1.0, -0.1), (0.0, 1.0), (1.0, 0.0), (-0.6, 0.0)] {
+            for k in 1..100 {
+                let phi = k as f64 / 100.0;
+                let a = line_constant(nx, ny, phi);
+                let back = unit_area(nx, ny, a);
+                assert!((back - phi).abs() < 1e-12, "n = ({nx}, {ny}), phi = {phi}: got {back}");
+            }
+        }
+    }
+
+    #[test]
+    fn unit_area_of_known_lines() {
+        // x ≤ 0.25 → 0.25; x + y ≤ 1 → 0.5; y ≥ 0.75 (−y ≤ −0.75) → 0.25
+        assert!((unit_area(1.0, 0.0, 0.25) - 0.25).abs() < 1e-15);
+        assert!((unit_area(1.0, 1.0, 1.0) - 0.5).abs() < 1e-15);
+        assert!((unit_area(0.0, -1.0, -0.75) - 0.25).abs() < 1e-15);
+    }
+}
