@@ -78,7 +78,7 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedCase, CaseError> {
         line_col: None,
         key: None,
         from_set: false,
-        message: format!("cannot read the case file: {e}"),
+        message: format!("cannot read the case file ({e}); give the path of a TOML case file, e.g. cases/oscillator_c1.toml"),
     })?;
     load_str(&name, &text, sets)
 }
@@ -108,6 +108,9 @@ pub fn load_str(name: &str, text: &str, sets: &[String]) -> Result<LoadedCase, C
             .key
             .as_ref()
             .is_some_and(|k| set_paths.iter().any(|p| key_matches(k, p)));
+        if !e.from_set {
+            e.line_col = e.key.as_deref().and_then(|k| key_line_col(text, k));
+        }
         e.at_file(name)
     })?;
     let effective_toml = toml::to_string(&table).unwrap_or_else(|_| text.to_string());
@@ -151,21 +154,30 @@ fn schema_error<E: fmt::Display + SpannedError>(
     let path = e.path().to_string();
     let inner = e.inner();
     let raw = inner.message_text();
-    let line_col = inner.span_start().map(|s| line_col(text, s));
-    let mut message = raw.trim().to_string();
+    let mut line_col = inner.span_start().map(|s| line_col(text, s));
+    let mut message = plain_type_names(raw.trim());
     let mut key = if path == "." || path.is_empty() {
         None
     } else {
         Some(path.clone())
     };
     if let Some(unknown) = unknown_field_name(&message) {
-        // serde's path stops at the containing table; name the key itself.
-        let full = match &key {
-            Some(p) => format!("{p}.{unknown}"),
+        // The path may or may not end in the unknown key itself (it does with
+        // serde_path_to_error 0.1); name the key once and its table for the suggestion.
+        let table = match &key {
+            Some(p) if p == &unknown => None,
+            Some(p) => match p.strip_suffix(&format!(".{unknown}")) {
+                Some(t) => Some(t.to_string()),
+                None => Some(p.clone()),
+            },
+            None => None,
+        };
+        let full = match &table {
+            Some(t) => format!("{t}.{unknown}"),
             None => unknown.clone(),
         };
         let expected = expected_fields(&message);
-        let prefix = key.clone().map(|p| format!("{p}.")).unwrap_or_default();
+        let prefix = table.map(|t| format!("{t}.")).unwrap_or_default();
         let nearest = expected
             .iter()
             .map(|f| (strsim::damerau_levenshtein(&unknown, f), f))
@@ -179,19 +191,78 @@ fn schema_error<E: fmt::Display + SpannedError>(
             None => "unknown key".to_string(),
         };
         key = Some(full);
+    } else if let Some(field) = missing_field_name(&message) {
+        let full = match &key {
+            Some(p) => format!("{p}.{field}"),
+            None => field.clone(),
+        };
+        message = "missing: this key is required (docs/case-format.md)".to_string();
+        key = Some(full);
     }
     let from_set = key.as_ref().is_some_and(|k| {
         set_paths
             .iter()
             .any(|p| key_matches(k, p) || key_matches(p, k))
     });
+    if from_set {
+        line_col = None;
+    } else if line_col.is_none() {
+        line_col = key.as_deref().and_then(|k| key_line_col(text, k));
+    }
     CaseError {
         file: String::new(),
-        line_col: if from_set { None } else { line_col },
+        line_col,
         key,
         from_set,
         message,
     }
+}
+
+/// serde names Rust types ("expected f64", "expected struct DomainSpec"); say it in
+/// TOML's words.
+fn plain_type_names(msg: &str) -> String {
+    let mut out = msg
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a whole number >= 0")
+        .replace("expected a sequence", "expected an array");
+    if let Some(i) = out.find("expected struct ") {
+        let rest = &out[i + "expected struct ".len()..];
+        let end = rest
+            .find(|c: char| !c.is_ascii_alphanumeric() && c != '_')
+            .unwrap_or(rest.len());
+        out = format!("{}expected a table{}", &out[..i], &rest[end..]);
+    }
+    out
+}
+
+fn missing_field_name(msg: &str) -> Option<String> {
+    let rest = msg.strip_prefix("missing field `")?;
+    Some(rest.split('`').next()?.to_string())
+}
+
+/// Line and column of the value of a dotted key (`particles[1].center`,
+/// `domain.size[0]`) in the case text, if it is written there; for its table otherwise.
+fn key_line_col(text: &str, key: &str) -> Option<(usize, usize)> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let segments = parse_path(key)?;
+    let mut value = toml::de::DeValue::Table(root.into_inner());
+    let mut span = None;
+    for (name, index) in segments {
+        let Some(v) = value.get(name.as_str()) else {
+            break;
+        };
+        span = Some(v.span());
+        let mut next = v.get_ref().clone();
+        if let Some(i) = index {
+            let Some(item) = next.get(i) else {
+                break;
+            };
+            span = Some(item.span());
+            next = item.get_ref().clone();
+        }
+        value = next;
+    }
+    span.map(|s| line_col(text, s.start))
 }
 
 /// Uniform access to the two deserializer error types we see.
@@ -287,7 +358,7 @@ fn apply_set(table: &mut toml::Table, set: &str) -> Result<String, CaseError> {
                 let item = array.get_mut(*i).ok_or_else(|| {
                     err(
                         Some(path.to_string()),
-                        format!("index {i} is out of range: `{name}` has {len} entries (0..{len})"),
+                        format!("index {i} is out of range: `{name}` has {len} entries, valid indices 0..{len}"),
                     )
                 })?;
                 if last {

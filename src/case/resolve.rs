@@ -56,6 +56,9 @@ impl Particle {
     }
 }
 
+/// Largest number of output frames a case may ask for (they are all held for the summary).
+pub const MAX_FRAMES: f64 = 1.0e6;
+
 /// Default upper bound of the time step when nothing else limits it [s]
 /// (docs/validation.md, oscillator convergence table).
 pub const DEFAULT_MAX_DT: f64 = 1.0e-3;
@@ -100,6 +103,17 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
     let gravity = finite2("domain.gravity", file.domain.gravity)?;
     let end_time = positive("time.end", file.time.end)?;
     let output_interval = positive("time.output_interval", file.time.output_interval)?;
+    // Every frame is kept in memory for the summary: bound their number.
+    if end_time / output_interval > MAX_FRAMES {
+        return Err(CaseError::invalid(
+            "time.output_interval",
+            format!(
+                "gives {:.3e} frames; at most {MAX_FRAMES:.0e} are allowed, i.e. output_interval >= {:.3e} s for end = {end_time} s",
+                end_time / output_interval,
+                end_time / MAX_FRAMES
+            ),
+        ));
+    }
     let max_dt = match file.time.max_dt {
         Some(v) => positive("time.max_dt", v)?,
         None => DEFAULT_MAX_DT,
@@ -215,6 +229,16 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
     };
     let diameter = required(p.diameter, defaults.diameter, "diameter")?;
     let density = required(p.density, defaults.density, "density")?;
+    let mass = density * std::f64::consts::PI * diameter * diameter / 4.0;
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(CaseError::invalid(
+            &key("diameter"),
+            format!(
+                "with density {density} kg/m^3 gives the mass per unit depth {mass} kg/m; \
+                 diameter and density must give a finite mass > 0"
+            ),
+        ));
+    }
     let center = finite2(&key("center"), p.center)?;
     let velocity = finite2(&key("velocity"), p.velocity.unwrap_or([0.0, 0.0]))?;
 
@@ -253,7 +277,6 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
             } else {
                 (defaults.damping, defaults.damping_ratio)
             };
-            let mass = density * std::f64::consts::PI * diameter * diameter / 4.0;
             let damping = match (c, zeta) {
                 (Some(c), _) => non_negative(&key("damping"), c)?,
                 (None, Some(z)) => {
@@ -261,6 +284,12 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
                 }
                 (None, None) => 0.0,
             };
+            if !damping.is_finite() {
+                return Err(CaseError::invalid(
+                    &key("damping_ratio"),
+                    format!("gives a damping c = 2 zeta sqrt(k m) that is not finite ({damping}); give smaller values"),
+                ));
+            }
             let rest_length = non_negative(
                 &key("rest_length"),
                 p.rest_length.or(defaults.rest_length).unwrap_or(0.0),
