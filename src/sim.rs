@@ -66,7 +66,9 @@ impl Simulation {
     fn next_dt(&self) -> f64 {
         let dt = self.scene.max_dt;
         let remaining = self.frame_time(self.next_frame) - self.t;
-        if remaining <= dt * (1.0 + 1e-9) {
+        if remaining <= 0.0 {
+            dt // stepped without `run` (no frame pending): never a zero or negative step
+        } else if remaining <= dt * (1.0 + 1e-9) {
             remaining
         } else if remaining < 2.0 * dt {
             0.5 * remaining // two even steps rather than one long and one sliver
