@@ -101,7 +101,7 @@ pub fn execute(
     let mut progress = opts.progress.then(|| {
         let bar = indicatif::ProgressBar::new((case.scene.end_time * 1e6) as u64);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} (ETA {eta})")
+            indicatif::ProgressStyle::with_template("{wide_bar} {percent:>3}% {msg} (ETA {eta})")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         Progress { bar, started }

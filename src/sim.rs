@@ -62,19 +62,17 @@ impl Simulation {
         }
     }
 
-    /// The time step: every limit that applies, then shortened to land on the next frame.
+    /// The time step: every limit that applies, then shortened to land on the next frame
+    /// in even steps (n = ⌈remaining / dt⌉, with slack for the round-off in t, so that
+    /// frames 5 ms apart at dt = 1 ms take exactly 5 steps, not 5 and a sliver).
     fn next_dt(&self) -> f64 {
         let dt = self.scene.max_dt;
         let remaining = self.frame_time(self.next_frame) - self.t;
         if remaining <= 0.0 {
-            dt // stepped without `run` (no frame pending): never a zero or negative step
-        } else if remaining <= dt * (1.0 + 1e-9) {
-            remaining
-        } else if remaining < 2.0 * dt {
-            0.5 * remaining // two even steps rather than one long and one sliver
-        } else {
-            dt
+            return dt; // stepped without `run` (no frame pending): never a zero or negative step
         }
+        let n = (remaining / dt * (1.0 - 1e-9)).ceil().max(1.0);
+        remaining / n
     }
 
     /// One coupled step (method.md, "How the solid and the fluid are coupled").
