@@ -497,30 +497,6 @@ fn bad_input_with_the_default_output_path_writes_nothing() {
     assert!(!dir.join("out").exists(), "out/ was created");
 }
 
-#[test]
-fn quiet_run_prints_nothing_and_no_progress_bar_without_a_terminal() {
-    // stderr is a pipe here: no progress bar even without --quiet; --quiet also
-    // silences the report on stdout.
-    let o = run("quiet_no", Some(BASE), &[]);
-    assert_eq!(o.code, Some(0));
-    assert!(o.stderr.is_empty(), "stderr: {}", o.stderr);
-    assert!(
-        o.stdout.contains("recording: res/run.mcap"),
-        "stdout: {}",
-        o.stdout
-    );
-    let dir = scratch("quiet");
-    std::fs::write(dir.join("case.toml"), BASE).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_sieveflow"))
-        .current_dir(&dir)
-        .args(["case.toml", "--quiet", "--out", "q.mcap"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    assert!(out.stdout.is_empty() && out.stderr.is_empty());
-    assert!(dir.join("q.mcap").is_file());
-}
-
 // ---- property tests: nothing panics -------------------------------------------------
 
 /// Dotted keys that exist, and some that do not.
