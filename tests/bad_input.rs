@@ -551,9 +551,12 @@ const KEYS: &[&str] = &[
 /// TOML values of every type, edge cases included, and some that are not TOML.
 fn value() -> impl Strategy<Value = String> {
     prop_oneof![
-        any::<f64>().prop_map(|v| format!("{v:e}")),
-        any::<i64>().prop_map(|v| v.to_string()),
-        prop::sample::select(vec![
+        // Plausible magnitudes, so that many edited cases are valid and get simulated.
+        3 => (1e-3f64..2.0).prop_map(|v| format!("{v}")),
+        3 => ((1e-3f64..1.0), (1e-3f64..1.0)).prop_map(|(a, b)| format!("[{a}, {b}]")),
+        1 => any::<f64>().prop_map(|v| format!("{v:e}")),
+        1 => any::<i64>().prop_map(|v| v.to_string()),
+        2 => prop::sample::select(vec![
             "0",
             "-0.0",
             "nan",
@@ -591,7 +594,7 @@ fn value() -> impl Strategy<Value = String> {
             "",
         ])
         .prop_map(str::to_string),
-        "[ -~]{0,12}",
+        1 => "[ -~]{0,12}",
     ]
 }
 
@@ -613,6 +616,8 @@ enum Edit {
     DropLine(usize),
     DupLine(usize),
     InsertLine(usize, String),
+    /// The value of the k-th `key = value` line replaced: reaches the validation of every key.
+    ReplaceValue(usize, String),
 }
 
 fn edit_strategy() -> impl Strategy<Value = Edit> {
@@ -621,12 +626,13 @@ fn edit_strategy() -> impl Strategy<Value = Edit> {
         format!("{k} = {v}")
     });
     prop_oneof![
-        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Replace(i, b)),
-        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Insert(i, b)),
-        any::<usize>().prop_map(Edit::Delete),
-        any::<usize>().prop_map(Edit::DropLine),
-        any::<usize>().prop_map(Edit::DupLine),
-        (any::<usize>(), line).prop_map(|(i, l)| Edit::InsertLine(i, l)),
+        1 => (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Replace(i, b)),
+        1 => (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Insert(i, b)),
+        1 => any::<usize>().prop_map(Edit::Delete),
+        1 => any::<usize>().prop_map(Edit::DropLine),
+        1 => any::<usize>().prop_map(Edit::DupLine),
+        1 => (any::<usize>(), line).prop_map(|(i, l)| Edit::InsertLine(i, l)),
+        3 => (any::<usize>(), value()).prop_map(|(i, v)| Edit::ReplaceValue(i, v)),
     ]
 }
 
@@ -639,6 +645,19 @@ fn apply(text: &str, edits: &[Edit]) -> String {
             Edit::Insert(i, b) => bytes.insert(i % (bytes.len() + 1), *b),
             Edit::Delete(i) if !bytes.is_empty() => {
                 bytes.remove(i % n);
+            }
+            Edit::ReplaceValue(i, v) => {
+                let s = String::from_utf8_lossy(&bytes).into_owned();
+                let mut lines: Vec<String> = s.lines().map(str::to_string).collect();
+                let assignments: Vec<usize> = (0..lines.len())
+                    .filter(|&j| lines[j].contains(" = "))
+                    .collect();
+                if !assignments.is_empty() {
+                    let j = assignments[i % assignments.len()];
+                    let key = lines[j].split(" = ").next().unwrap_or("").to_string();
+                    lines[j] = format!("{key} = {v}");
+                }
+                bytes = lines.join("\n").into_bytes();
             }
             Edit::DropLine(i) | Edit::DupLine(i) | Edit::InsertLine(i, _) => {
                 let s = String::from_utf8_lossy(&bytes).into_owned();
