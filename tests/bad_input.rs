@@ -472,6 +472,21 @@ fn bad_set_paths_and_values_are_rejected() {
 }
 
 #[test]
+fn a_spring_too_stiff_for_the_time_step_is_rejected() {
+    // m = 9.4e-22 kg/m: omega = 3e12 rad/s, far beyond what RK4 substeps can follow at 1 ms.
+    rejects(
+        "stiff",
+        Some(BASE),
+        &["trapping.diameter=1e-12"],
+        &[
+            "time.max_dt: particles[0]",
+            "RK4 substeps",
+            "give time.max_dt <= 3.837e-9 s",
+        ],
+    );
+}
+
+#[test]
 fn a_missing_case_file_is_rejected() {
     rejects(
         "missing",

@@ -36,11 +36,21 @@ fn acceleration(x: [f64; 2], v: [f64; 2], s: &Spring, inv_mass: f64, a_ext: [f64
     ]
 }
 
-/// Number of RK4 substeps that keeps ω h ≤ 0.25, with ω the fastest rate of the spring
-/// and dashpot; RK4 is then well inside its stability region (|λh| < 2.78) and accurate.
-pub fn rk4_substeps(s: &Spring, mass: f64, dt: f64) -> usize {
+/// Most RK4 substeps one step may take; case validation rejects a `time.max_dt` that
+/// would need more (a tiny or very stiff particle), rather than letting RK4 go unstable.
+pub const MAX_RK4_SUBSTEPS: usize = 100_000;
+
+/// RK4 substeps (unrounded) that keep ω h ≤ 0.25 over a step `dt`, with ω the fastest
+/// rate of the spring and dashpot; RK4 is then well inside its stability region
+/// (|λh| < 2.78) and accurate.
+pub fn rk4_substeps_needed(s: &Spring, mass: f64, dt: f64) -> f64 {
     let rate = (s.stiffness / mass).sqrt() + s.damping / mass;
-    ((rate * dt / 0.25).ceil() as usize).clamp(1, 100_000)
+    rate * dt / 0.25
+}
+
+/// [`rk4_substeps_needed`], rounded up, at least 1 and at most [`MAX_RK4_SUBSTEPS`].
+pub fn rk4_substeps(s: &Spring, mass: f64, dt: f64) -> usize {
+    (rk4_substeps_needed(s, mass, dt).ceil() as usize).clamp(1, MAX_RK4_SUBSTEPS)
 }
 
 /// Advances (x − anchor, v) over `dt` by RK4 with `n` substeps; returns the end state.

@@ -163,6 +163,9 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         particles.push(resolve_particle(i, p, file)?);
     }
     check_geometry(size, &particles)?;
+    if file.solver.spring == SpringIntegrator::Exact {
+        check_rk4_substeps(&particles, max_dt)?;
+    }
 
     if let Some(fluid) = &file.fluid {
         check_fluid(fluid, size)?;
@@ -313,6 +316,31 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
         anchor,
         spring,
     })
+}
+
+/// A particle so light or a spring so stiff that one step of `max_dt` would need more RK4
+/// substeps than the integrator takes: say so now rather than go unstable later.
+fn check_rk4_substeps(particles: &[Particle], max_dt: f64) -> Result<(), CaseError> {
+    use crate::bodies::spring::{rk4_substeps_needed, MAX_RK4_SUBSTEPS};
+    for (i, p) in particles.iter().enumerate() {
+        let Some(s) = &p.spring else { continue };
+        let needed = rk4_substeps_needed(s, p.mass(), max_dt);
+        if !(needed <= MAX_RK4_SUBSTEPS as f64) {
+            let dt_max = max_dt * MAX_RK4_SUBSTEPS as f64 / needed;
+            return Err(CaseError::invalid(
+                "time.max_dt",
+                format!(
+                    "particles[{i}] (k = {:.3e} N/m, c = {:.3e} N s/m, m = {:.3e} kg/m) would need {needed:.3e} RK4 \
+                     substeps per step of {max_dt} s, more than {MAX_RK4_SUBSTEPS}: give time.max_dt <= {dt_max:.3e} s, \
+                     or a softer spring or heavier particle",
+                    s.stiffness,
+                    s.damping,
+                    p.mass()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_geometry(size: [f64; 2], particles: &[Particle]) -> Result<(), CaseError> {
