@@ -9,6 +9,7 @@ pub mod record;
 pub mod run;
 pub mod sim;
 pub mod summary;
+pub mod validation;
 
 /// `dir/.name.tmp-<pid>` beside `path`: outputs are written there and renamed into place.
 pub fn temp_sibling(path: &std::path::Path) -> std::path::PathBuf {

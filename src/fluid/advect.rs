@@ -19,6 +19,24 @@ fn van_leer(r: f64) -> f64 {
     (r + r.abs()) / (1.0 + r.abs())
 }
 
+/// Across the interface the stencil mixes liquid and gas velocities, and a second-order
+/// face value taken partly from the gas side, times a liquid mass flux, injects momentum
+/// (measured: 8 m/s gas spikes in the 64² dam break by t = 0.16 s, 3 m/s with this switch).
+/// Where the densities of the two control volumes differ by more than this ratio the face
+/// value is first-order upwind.
+const SAME_PHASE_RATIO: f64 = 1.5;
+
+/// Face value between `up` and `down` (flow from up to down), `far` one further upwind;
+/// second order (van Leer) inside one phase, upwind where the densities `rho_up` and
+/// `rho_down` of the two control volumes say the interface lies between them.
+#[inline]
+fn face_value(far: f64, up: f64, down: f64, rho_up: f64, rho_down: f64) -> f64 {
+    if rho_up > SAME_PHASE_RATIO * rho_down || rho_down > SAME_PHASE_RATIO * rho_up {
+        return up;
+    }
+    limited(far, up, down)
+}
+
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind.
 #[inline]
 fn limited(far: f64, up: f64, down: f64) -> f64 {
@@ -35,6 +53,9 @@ pub struct Momentum {
     mass_y: Vec<f64>,
     u_new: Vec<f64>,
     v_new: Vec<f64>,
+    /// Density of each u- and v-control volume before the step (mean of its two cells).
+    rho_u: Vec<f64>,
+    rho_v: Vec<f64>,
 }
 
 impl Momentum {
@@ -44,6 +65,8 @@ impl Momentum {
             mass_y: vec![0.0; g.v_faces()],
             u_new: vec![0.0; g.u_faces()],
             v_new: vec![0.0; g.v_faces()],
+            rho_u: vec![0.0; g.u_faces()],
+            rho_v: vec![0.0; g.v_faces()],
         }
     }
 
@@ -75,6 +98,18 @@ impl Momentum {
             self.mass_y[f] = rho_liquid * liquid_flux_y[f] + rho_gas * (sigma - liquid_flux_y[f]);
         }
         let clamp_i = |i: isize, n: usize| i.clamp(0, n as isize) as usize;
+        for j in 0..ny {
+            for i in 0..=nx {
+                let (a, b) = (i.saturating_sub(1), i.min(nx - 1));
+                self.rho_u[g.u(i, j)] = 0.5 * (rho_old[g.c(a, j)] + rho_old[g.c(b, j)]);
+            }
+        }
+        for j in 0..=ny {
+            for i in 0..nx {
+                let (a, b) = (j.saturating_sub(1), j.min(ny - 1));
+                self.rho_v[g.v(i, j)] = 0.5 * (rho_old[g.c(i, a)] + rho_old[g.c(i, b)]);
+            }
+        }
 
         // u control volumes: interior faces i = 1..nx-1, spanning cells i-1 and i.
         self.u_new.copy_from_slice(u);
@@ -86,7 +121,12 @@ impl Momentum {
                 for (cell, sign) in [(i - 1, -1.0), (i, 1.0)] {
                     let m = 0.5 * (self.mass_x[g.u(cell, j)] + self.mass_x[g.u(cell + 1, j)]);
                     let (c0, c1) = (cell as isize, cell as isize + 1);
-                    let val = if m >= 0.0 { limited(uf(c0 - 1), uf(c0), uf(c1)) } else { limited(uf(c1 + 1), uf(c1), uf(c0)) };
+                    let rf = |a: isize| self.rho_u[g.u(clamp_i(a, nx), j)];
+                    let val = if m >= 0.0 {
+                        face_value(uf(c0 - 1), uf(c0), uf(c1), rf(c0), rf(c1))
+                    } else {
+                        face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0))
+                    };
                     out += sign * m * val;
                 }
                 // y-fluxes at the corners (i, j) and (i, j+1); zero on the floor and lid
@@ -97,7 +137,12 @@ impl Momentum {
                     let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
                     let uc = |b: isize| u[g.u(i, b.clamp(0, ny as isize - 1) as usize)];
                     let (r0, r1) = (row as isize - 1, row as isize);
-                    let val = if m >= 0.0 { limited(uc(r0 - 1), uc(r0), uc(r1)) } else { limited(uc(r1 + 1), uc(r1), uc(r0)) };
+                    let rc = |b: isize| self.rho_u[g.u(i, b.clamp(0, ny as isize - 1) as usize)];
+                    let val = if m >= 0.0 {
+                        face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1))
+                    } else {
+                        face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0))
+                    };
                     out += sign * m * val;
                 }
                 let m_old = 0.5 * (rho_old[g.c(i - 1, j)] + rho_old[g.c(i, j)]);
@@ -115,7 +160,12 @@ impl Momentum {
                 for (cell, sign) in [(j - 1, -1.0), (j, 1.0)] {
                     let m = 0.5 * (self.mass_y[g.v(i, cell)] + self.mass_y[g.v(i, cell + 1)]);
                     let (c0, c1) = (cell as isize, cell as isize + 1);
-                    let val = if m >= 0.0 { limited(vf(c0 - 1), vf(c0), vf(c1)) } else { limited(vf(c1 + 1), vf(c1), vf(c0)) };
+                    let rf = |b: isize| self.rho_v[g.v(i, clamp_i(b, ny))];
+                    let val = if m >= 0.0 {
+                        face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1))
+                    } else {
+                        face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0))
+                    };
                     out += sign * m * val;
                 }
                 for (col, sign) in [(i, -1.0), (i + 1, 1.0)] {
@@ -125,7 +175,12 @@ impl Momentum {
                     let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
                     let vc = |a: isize| v[g.v(a.clamp(0, nx as isize - 1) as usize, j)];
                     let (c0, c1) = (col as isize - 1, col as isize);
-                    let val = if m >= 0.0 { limited(vc(c0 - 1), vc(c0), vc(c1)) } else { limited(vc(c1 + 1), vc(c1), vc(c0)) };
+                    let rc = |a: isize| self.rho_v[g.v(a.clamp(0, nx as isize - 1) as usize, j)];
+                    let val = if m >= 0.0 {
+                        face_value(vc(c0 - 1), vc(c0), vc(c1), rc(c0), rc(c1))
+                    } else {
+                        face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0))
+                    };
                     out += sign * m * val;
                 }
                 let m_old = 0.5 * (rho_old[g.c(i, j - 1)] + rho_old[g.c(i, j)]);

@@ -44,6 +44,8 @@ pub struct Fluid {
     viscous: Option<viscous::Viscous>,
     pressure: pressure::Pressure,
     initial_volume: f64,
+    /// Wall time spent per phase [s]: VOF, momentum advection, gravity + viscosity, pressure.
+    pub phase_seconds: [f64; 4],
 }
 
 /// Area of the union of `boxes` inside the rectangle [x0, x1] × [y0, y1] (exact:
@@ -128,6 +130,7 @@ impl Fluid {
             viscous,
             pressure: pressure::Pressure::new(nx, ny, spec.pressure_tolerance.unwrap_or(DEFAULT_PRESSURE_TOLERANCE)),
             initial_volume: 0.0,
+            phase_seconds: [0.0; 4],
         };
         fluid.update_density();
         fluid.initial_volume = fluid.liquid_volume();
@@ -239,9 +242,11 @@ impl Fluid {
     /// One fluid step (see the module comment).
     pub fn step(&mut self, dt: f64) {
         let g = self.grid;
+        let t0 = std::time::Instant::now();
         self.rho_old.copy_from_slice(&self.rho);
         self.vof.advect(&g, &mut self.phi, &self.u, &self.v, dt); // 1. Eq. 3
         self.update_density();
+        let t1 = std::time::Instant::now();
         self.momentum.advect(
             &g,
             &mut self.u,
@@ -254,12 +259,18 @@ impl Fluid {
             self.rho_gas,
             dt,
         ); // 2.
+        let t2 = std::time::Instant::now();
         self.add_gravity(dt); // 3.
         if let Some(mut visc) = self.viscous.take() {
             visc.apply(self, dt);
             self.viscous = Some(visc);
         }
+        let t3 = std::time::Instant::now();
         self.project(dt); // 4.
+        let t4 = std::time::Instant::now();
+        for (acc, (a, b)) in self.phase_seconds.iter_mut().zip([(t0, t1), (t1, t2), (t2, t3), (t3, t4)]) {
+            *acc += (b - a).as_secs_f64();
+        }
     }
 
     fn add_gravity(&mut self, dt: f64) {
@@ -280,17 +291,14 @@ impl Fluid {
     /// the correction, so hydrostatics balance exactly).
     fn project(&mut self, dt: f64) {
         let g = self.grid;
-        {
-            let (ax, ay) = self.pressure.coefficients_mut();
-            for j in 0..g.ny {
-                for i in 1..g.nx {
-                    ax[g.u(i, j)] = 2.0 / (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]);
-                }
+        for j in 0..g.ny {
+            for i in 1..g.nx {
+                self.pressure.set_x_face(i, j, 2.0 / (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]));
             }
-            for j in 1..g.ny {
-                for i in 0..g.nx {
-                    ay[g.v(i, j)] = 2.0 / (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]);
-                }
+        }
+        for j in 1..g.ny {
+            for i in 0..g.nx {
+                self.pressure.set_y_face(i, j, 2.0 / (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]));
             }
         }
         self.pressure.update_hierarchy();

@@ -11,13 +11,17 @@
 //! (red-black before, black-red after, so the V-cycle is a symmetric preconditioner). The
 //! coarsest level (≤ 8 cells a side, or odd) gets symmetric Gauss–Seidel sweeps.
 
+/// One multigrid level. Vectors are padded with a ring of ghost cells (stride nx + 2) so
+/// the stencil needs no branches; wall faces have coefficient 0, so ghosts never matter.
 struct Level {
     nx: usize,
     ny: usize,
-    /// 1/ρ on x-faces ((nx+1)·ny, zero on walls) and y-faces (nx·(ny+1)).
-    ax: Vec<f64>,
-    ay: Vec<f64>,
-    diag: Vec<f64>,
+    /// Face coefficients 1/ρ per cell: west, east, south, north (0 on walls), padded index.
+    aw: Vec<f64>,
+    ae: Vec<f64>,
+    a_s: Vec<f64>,
+    an: Vec<f64>,
+    inv_diag: Vec<f64>,
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
@@ -25,83 +29,80 @@ struct Level {
 
 impl Level {
     fn new(nx: usize, ny: usize) -> Self {
+        let n = (nx + 2) * (ny + 2);
         Level {
             nx,
             ny,
-            ax: vec![0.0; (nx + 1) * ny],
-            ay: vec![0.0; nx * (ny + 1)],
-            diag: vec![0.0; nx * ny],
-            x: vec![0.0; nx * ny],
-            b: vec![0.0; nx * ny],
-            r: vec![0.0; nx * ny],
+            aw: vec![0.0; n],
+            ae: vec![0.0; n],
+            a_s: vec![0.0; n],
+            an: vec![0.0; n],
+            inv_diag: vec![0.0; n],
+            x: vec![0.0; n],
+            b: vec![0.0; n],
+            r: vec![0.0; n],
         }
     }
 
+    #[inline]
+    fn stride(&self) -> usize {
+        self.nx + 2
+    }
+
+    /// Padded index of cell (i, j).
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> usize {
+        (j + 1) * (self.nx + 2) + i + 1
+    }
+
     fn update_diag(&mut self) {
-        let (nx, ny) = (self.nx, self.ny);
-        for j in 0..ny {
-            for i in 0..nx {
-                let d = self.ax[j * (nx + 1) + i]
-                    + self.ax[j * (nx + 1) + i + 1]
-                    + self.ay[j * nx + i]
-                    + self.ay[(j + 1) * nx + i];
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                let c = self.at(i, j);
+                let d = self.aw[c] + self.ae[c] + self.a_s[c] + self.an[c];
                 // A cell with no open face would be singular on its own; never happens in
                 // a connected box, the guard keeps the smoother finite.
-                self.diag[j * nx + i] = if d > 0.0 { d } else { 1.0 };
+                self.inv_diag[c] = if d > 0.0 { 1.0 / d } else { 0.0 };
             }
         }
     }
 
-    /// (A x)_i = Σ_f a_f (x_i − x_nb) for cell (i, j).
+    /// (A x)_c = Σ_f a_f (x_c − x_nb).
     #[inline]
-    fn apply_at(&self, x: &[f64], i: usize, j: usize) -> f64 {
-        let (nx, ny) = (self.nx, self.ny);
-        let c = j * nx + i;
+    fn apply_at(&self, x: &[f64], c: usize) -> f64 {
+        let s = self.stride();
         let xc = x[c];
-        let mut s = 0.0;
-        if i > 0 {
-            s += self.ax[j * (nx + 1) + i] * (xc - x[c - 1]);
-        }
-        if i + 1 < nx {
-            s += self.ax[j * (nx + 1) + i + 1] * (xc - x[c + 1]);
-        }
-        if j > 0 {
-            s += self.ay[j * nx + i] * (xc - x[c - nx]);
-        }
-        if j + 1 < ny {
-            s += self.ay[(j + 1) * nx + i] * (xc - x[c + nx]);
-        }
-        s
+        self.aw[c] * (xc - x[c - 1]) + self.ae[c] * (xc - x[c + 1]) + self.a_s[c] * (xc - x[c - s]) + self.an[c] * (xc - x[c + s])
     }
 
     fn apply(&self, x: &[f64], out: &mut [f64]) {
         for j in 0..self.ny {
-            for i in 0..self.nx {
-                out[j * self.nx + i] = self.apply_at(x, i, j);
+            let row = self.at(0, j);
+            for c in row..row + self.nx {
+                out[c] = self.apply_at(x, c);
             }
         }
     }
 
     /// One Gauss–Seidel pass over the cells of one colour ((i + j) % 2 == colour).
     fn smooth_colour(&mut self, colour: usize) {
-        let nx = self.nx;
         for j in 0..self.ny {
-            let start = (j + colour) % 2;
-            for i in (start..nx).step_by(2) {
-                let c = j * nx + i;
-                let ax_ = self.apply_at(&self.x, i, j);
-                // x_c ← (b_c + Σ a_f x_nb)/diag_c, written via the residual
-                let res = self.b[c] - ax_;
-                self.x[c] += res / self.diag[c];
+            let row = self.at(0, j);
+            let start = row + (j + colour) % 2;
+            let mut c = start;
+            while c < row + self.nx {
+                let res = self.b[c] - self.apply_at(&self.x, c);
+                self.x[c] += res * self.inv_diag[c];
+                c += 2;
             }
         }
     }
 
     fn residual(&mut self) {
         for j in 0..self.ny {
-            for i in 0..self.nx {
-                let c = j * self.nx + i;
-                self.r[c] = self.b[c] - self.apply_at(&self.x, i, j);
+            let row = self.at(0, j);
+            for c in row..row + self.nx {
+                self.r[c] = self.b[c] - self.apply_at(&self.x, c);
             }
         }
     }
@@ -109,7 +110,9 @@ impl Level {
 
 pub struct Pressure {
     levels: Vec<Level>,
-    // CG work vectors (finest level size)
+    // CG work vectors, padded layout of the finest level
+    xp: Vec<f64>,
+    bp: Vec<f64>,
     r: Vec<f64>,
     z: Vec<f64>,
     d: Vec<f64>,
@@ -122,6 +125,7 @@ pub struct Pressure {
 
 const SMOOTH: usize = 2;
 const COARSE_SWEEPS: usize = 30;
+const MAX_ITERATIONS: usize = 200;
 
 impl Pressure {
     pub fn new(nx: usize, ny: usize, tolerance: f64) -> Self {
@@ -132,9 +136,11 @@ impl Pressure {
             cy /= 2;
             levels.push(Level::new(cx, cy));
         }
-        let n = nx * ny;
+        let n = (nx + 2) * (ny + 2);
         Pressure {
             levels,
+            xp: vec![0.0; n],
+            bp: vec![0.0; n],
             r: vec![0.0; n],
             z: vec![0.0; n],
             d: vec![0.0; n],
@@ -145,29 +151,39 @@ impl Pressure {
         }
     }
 
-    /// Finest-level face coefficients 1/ρ_f to fill: (x-faces, y-faces).
-    pub fn coefficients_mut(&mut self) -> (&mut [f64], &mut [f64]) {
+    /// Sets the coefficient 1/ρ_f of the x-face west of cell (i, j), i in 1..nx.
+    #[inline]
+    pub fn set_x_face(&mut self, i: usize, j: usize, a: f64) {
         let l = &mut self.levels[0];
-        (&mut l.ax, &mut l.ay)
+        let (w, e) = (l.at(i - 1, j), l.at(i, j));
+        l.ae[w] = a;
+        l.aw[e] = a;
     }
 
-    /// Coarse-level coefficients from the finest (call after filling them).
+    /// Sets the coefficient 1/ρ_f of the y-face south of cell (i, j), j in 1..ny.
+    #[inline]
+    pub fn set_y_face(&mut self, i: usize, j: usize, a: f64) {
+        let l = &mut self.levels[0];
+        let (s, n) = (l.at(i, j - 1), l.at(i, j));
+        l.an[s] = a;
+        l.a_s[n] = a;
+    }
+
+    /// Coarse-level coefficients from the finest (call after filling them): a coarse face
+    /// gets the mean of the two fine faces it covers.
     pub fn update_hierarchy(&mut self) {
         self.levels[0].update_diag();
         for k in 1..self.levels.len() {
             let (fine, coarse) = self.levels.split_at_mut(k);
             let (f, c) = (&fine[k - 1], &mut coarse[0]);
-            let (fnx, cnx, cny) = (f.nx, c.nx, c.ny);
-            for j in 0..cny {
-                for i in 0..=cnx {
-                    let a = f.ax[(2 * j) * (fnx + 1) + 2 * i] + f.ax[(2 * j + 1) * (fnx + 1) + 2 * i];
-                    c.ax[j * (cnx + 1) + i] = 0.5 * a;
-                }
-            }
-            for j in 0..=cny {
-                for i in 0..cnx {
-                    let a = f.ay[(2 * j) * fnx + 2 * i] + f.ay[(2 * j) * fnx + 2 * i + 1];
-                    c.ay[j * cnx + i] = 0.5 * a;
+            for j in 0..c.ny {
+                for i in 0..c.nx {
+                    let cc = c.at(i, j);
+                    let (f00, f10, f01, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j), f.at(2 * i, 2 * j + 1), f.at(2 * i + 1, 2 * j + 1));
+                    c.aw[cc] = 0.5 * (f.aw[f00] + f.aw[f01]);
+                    c.ae[cc] = 0.5 * (f.ae[f10] + f.ae[f11]);
+                    c.a_s[cc] = 0.5 * (f.a_s[f00] + f.a_s[f10]);
+                    c.an[cc] = 0.5 * (f.an[f01] + f.an[f11]);
                 }
             }
             c.update_diag();
@@ -202,8 +218,9 @@ impl Pressure {
             let (f, c) = (&fine[k], &mut coarse[0]);
             for j in 0..c.ny {
                 for i in 0..c.nx {
-                    let fi = |a: usize, b: usize| f.r[b * f.nx + a];
-                    c.b[j * c.nx + i] = fi(2 * i, 2 * j) + fi(2 * i + 1, 2 * j) + fi(2 * i, 2 * j + 1) + fi(2 * i + 1, 2 * j + 1);
+                    let (f0, f1) = (f.at(2 * i, 2 * j), f.at(2 * i, 2 * j + 1));
+                    let cc = c.at(i, j);
+                    c.b[cc] = f.r[f0] + f.r[f0 + 1] + f.r[f1] + f.r[f1 + 1];
                 }
             }
             c.x.fill(0.0);
@@ -213,7 +230,8 @@ impl Pressure {
             let (f, c) = (&mut fine[k], &coarse[0]);
             for j in 0..f.ny {
                 for i in 0..f.nx {
-                    f.x[j * f.nx + i] += c.x[(j / 2) * c.nx + i / 2];
+                    let fc = f.at(i, j);
+                    f.x[fc] += c.x[c.at(i / 2, j / 2)];
                 }
             }
             for _ in 0..SMOOTH {
@@ -227,23 +245,32 @@ impl Pressure {
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
     /// The mean of rhs is removed first (closed box: compatibility). Returns iterations.
     pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
-        let n = rhs.len();
-        let mean = rhs.iter().sum::<f64>() / n as f64;
-        let norm_b = rhs.iter().map(|b| (b - mean) * (b - mean)).sum::<f64>().sqrt();
-        self.levels[0].apply(p, &mut self.q);
-        for k in 0..n {
-            self.r[k] = rhs[k] - mean - self.q[k];
+        let (nx, ny) = (self.levels[0].nx, self.levels[0].ny);
+        let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
+        // Work in the padded layout of level 0: ghosts stay zero in every vector.
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = self.levels[0].at(i, j);
+                self.xp[c] = p[j * nx + i];
+                self.bp[c] = rhs[j * nx + i] - mean;
+            }
+        }
+        let norm_b = dot(&self.bp, &self.bp).sqrt();
+        self.levels[0].apply(&self.xp, &mut self.q);
+        for k in 0..self.r.len() {
+            self.r[k] = self.bp[k] - self.q[k];
         }
         let mut rr = dot(&self.r, &self.r).sqrt();
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
-        let floor = 1e-15 * self.levels[0].diag.iter().fold(0.0f64, |a, &d| a.max(d)) * p.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
-        let target = (self.tolerance * norm_b).max(floor);
+        let amax = self.levels[0].inv_diag.iter().fold(0.0f64, |a, &d| if d > 0.0 { a.max(1.0 / d) } else { a });
+        let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
+        let target = (self.tolerance * norm_b).max(1e-15 * amax * pmax);
         let mut it = 0;
         if rr > target {
             self.precondition();
             self.d.copy_from_slice(&self.z);
             let mut rz = dot(&self.r, &self.z);
-            while it < 200 {
+            while it < MAX_ITERATIONS {
                 it += 1;
                 self.levels[0].apply(&self.d, &mut self.q);
                 let dq = dot(&self.d, &self.q);
@@ -251,8 +278,8 @@ impl Pressure {
                     break;
                 }
                 let step = rz / dq;
-                for k in 0..n {
-                    p[k] += step * self.d[k];
+                for k in 0..self.r.len() {
+                    self.xp[k] += step * self.d[k];
                     self.r[k] -= step * self.q[k];
                 }
                 rr = dot(&self.r, &self.r).sqrt();
@@ -263,9 +290,14 @@ impl Pressure {
                 let rz_new = dot(&self.r, &self.z);
                 let beta = rz_new / rz;
                 rz = rz_new;
-                for k in 0..n {
+                for k in 0..self.d.len() {
                     self.d[k] = self.z[k] + beta * self.d[k];
                 }
+            }
+        }
+        for j in 0..ny {
+            for i in 0..nx {
+                p[j * nx + i] = self.xp[self.levels[0].at(i, j)];
             }
         }
         self.last_iterations = it;
@@ -287,17 +319,14 @@ mod tests {
     fn mgpcg_converges_on_a_density_jump() {
         let (nx, ny) = (64, 64);
         let mut p = Pressure::new(nx, ny, 1e-10);
-        {
-            let (ax, ay) = p.coefficients_mut();
-            for j in 0..ny {
-                for i in 1..nx {
-                    ax[j * (nx + 1) + i] = if j < 20 { 1e-3 } else { 1.0 };
-                }
+        for j in 0..ny {
+            for i in 1..nx {
+                p.set_x_face(i, j, if j < 20 { 1e-3 } else { 1.0 });
             }
-            for j in 1..ny {
-                for i in 0..nx {
-                    ay[j * nx + i] = if j < 20 { 1e-3 } else if j == 20 { 2.0 / 1001.0 } else { 1.0 };
-                }
+        }
+        for j in 1..ny {
+            for i in 0..nx {
+                p.set_y_face(i, j, if j < 20 { 1e-3 } else if j == 20 { 2.0 / 1001.0 } else { 1.0 });
             }
         }
         p.update_hierarchy();
