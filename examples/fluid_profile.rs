@@ -7,7 +7,10 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(128);
     let t_end: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.35);
-    let mut sets = vec![format!("fluid.cells=[{n},{n}]"), format!("time.end={t_end}")];
+    let mut sets = vec![
+        format!("fluid.cells=[{n},{n}]"),
+        format!("time.end={t_end}"),
+    ];
     sets.extend(args.iter().skip(3).cloned());
     let c = case::load(std::path::Path::new("cases/dambreak.toml"), &sets).expect("case");
     let mut sim = Simulation::new(c.scene);
@@ -22,16 +25,32 @@ fn main() {
         if std::env::var("WHERE").is_ok() && sim.steps % 100 == 0 {
             let g = *f.grid();
             let (mut best, mut at) = (0.0, (0, 0));
-            for j in 0..g.ny { for i in 0..g.nx { let [a, b] = f.cell_velocity(i, j); let s = (a*a+b*b).sqrt(); if s > best { best = s; at = (i, j); } } }
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    let [a, b] = f.cell_velocity(i, j);
+                    let s = (a * a + b * b).sqrt();
+                    if s > best {
+                        best = s;
+                        at = (i, j);
+                    }
+                }
+            }
             let phi = f.liquid_fraction()[g.c(at.0, at.1)];
-            println!("t={:.3} max {best:.2} at cell {at:?} phi={phi:.3} front={:.3}", sim.t, f.front_x());
+            println!(
+                "t={:.3} max {best:.2} at cell {at:?} phi={phi:.3} front={:.3}",
+                sim.t,
+                f.front_x()
+            );
         }
     }
     let wall = start.elapsed().as_secs_f64();
     let f = sim.fluid.as_ref().unwrap();
     let (lo, hi) = f.phi_range();
     let ps = f.phase_seconds;
-    println!("phases [s]: vof {:.3} momentum {:.3} forces {:.3} pressure {:.3}", ps[0], ps[1], ps[2], ps[3]);
+    println!(
+        "phases [s]: vof {:.3} momentum {:.3} forces {:.3} pressure {:.3}",
+        ps[0], ps[1], ps[2], ps[3]
+    );
     println!(
         "n={n} steps={} wall={wall:.3}s per-step={:.3}ms ns/cell/step={:.1} mean-cg-iters={:.2} max_speed={max_speed:.2} front={:.4} dV/V={:.2e} phi=[{lo:.2e}, {:.12}]",
         sim.steps,

@@ -4,6 +4,7 @@
 
 pub mod bodies;
 pub mod case;
+pub mod coupling;
 pub mod fluid;
 pub mod record;
 pub mod run;

@@ -133,7 +133,7 @@ pub fn execute(
         steps: sim.steps,
         wall_seconds: started.elapsed().as_secs_f64(),
         particles: sim.particle_info(),
-        retention: None,
+        retention: sim.retention(),
         frames: collector.frames,
     };
     let mcap = recorder.finish().map_err(RunError::Output)?;

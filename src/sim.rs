@@ -1,9 +1,10 @@
 //! The simulation: owns the parts and advances them in the order of one coupled step.
 
 use crate::bodies::Bodies;
-use crate::fluid::Fluid;
 use crate::case::{Kind, Scene};
-use crate::summary::{Frame, ParticleFrame, ParticleInfo};
+use crate::coupling::Coupling;
+use crate::fluid::Fluid;
+use crate::summary::{Frame, ParticleFrame, ParticleInfo, Retention};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Receives every output frame as it is made (recorder, progress bar).
@@ -29,6 +30,8 @@ pub struct Simulation {
     pub bodies: Option<Bodies>,
     /// `None` when the case has no `[fluid]`: no grid at all.
     pub fluid: Option<Fluid>,
+    /// Present when there are both a fluid and particles.
+    coupling: Option<Coupling>,
     pub t: f64,
     pub steps: u64,
     last_dt: f64,
@@ -40,12 +43,25 @@ pub struct Simulation {
 impl Simulation {
     pub fn new(scene: Scene) -> Self {
         let bodies = (!scene.particles.is_empty()).then(|| Bodies::new(&scene));
-        let fluid = scene.fluid.as_ref().map(|f| Fluid::new(f, scene.size, scene.gravity));
+        let mut fluid = scene
+            .fluid
+            .as_ref()
+            .map(|f| Fluid::new(f, scene.size, scene.gravity));
         let n = scene.particles.len();
+        let mut coupling = None;
+        if let (Some(f), Some(b)) = (fluid.as_mut(), bodies.as_ref()) {
+            let radii = scene.particles.iter().map(|p| p.radius()).collect();
+            let densities = scene.particles.iter().map(|p| p.density).collect();
+            let mut c = Coupling::new(b, radii, densities);
+            c.rasterize(b, f);
+            f.reset_initial_volume();
+            coupling = Some(c);
+        }
         Simulation {
             scene,
             bodies,
             fluid,
+            coupling,
             t: 0.0,
             steps: 0,
             last_dt: 0.0,
@@ -77,6 +93,18 @@ impl Simulation {
         let mut dt = self.scene.max_dt;
         if let Some(f) = &self.fluid {
             dt = dt.min(f.stable_dt());
+            if let Some(b) = &self.bodies {
+                // the particles move the fluid they cover: same CFL limit on their speed
+                let h = f.grid().h;
+                for i in 0..b.len() {
+                    let s = b.state(i);
+                    let speed =
+                        s.vx.abs() + s.vy.abs() + s.omega.abs() * self.scene.particles[i].radius();
+                    if speed > 0.0 {
+                        dt = dt.min(f.cfl * h / speed);
+                    }
+                }
+            }
         }
         let remaining = self.frame_time(self.next_frame) - self.t;
         if remaining <= 0.0 {
@@ -89,11 +117,25 @@ impl Simulation {
     /// One coupled step (method.md, "How the solid and the fluid are coupled").
     pub fn step(&mut self) -> Result<(), Stop> {
         let dt = self.next_dt();
-        if let Some(fluid) = &mut self.fluid {
-            fluid.step(dt); // Eqs. 1–3
-        }
-        if let Some(bodies) = &mut self.bodies {
-            bodies.advance(dt); // Eqs. 5–9
+        match (&mut self.fluid, &mut self.bodies, &mut self.coupling) {
+            (Some(fluid), Some(bodies), Some(coupling)) => {
+                fluid.predict(dt); // Eq. 3, then Eq. 2 without pressure → u*
+                coupling.rasterize(bodies, fluid); // α, mixture ρ at the current positions
+                fluid.project(dt); // Eq. 1: ∇·((1/ρ)∇p) = ∇·u*/Δt, solids as heavy fluid
+                coupling.fluid_forces(fluid, bodies, dt); // Eq. 4
+                bodies.advance(dt); // Eqs. 5–9 (rapier: contacts; Eq. 7 springs)
+                coupling.rasterize(bodies, fluid); // α at the new positions
+                coupling.impose_rigid_velocity(bodies, fluid);
+                fluid.restore_divergence_free(dt); // so φ is advected by a solenoidal field
+            }
+            (fluid, bodies, _) => {
+                if let Some(fluid) = fluid {
+                    fluid.step(dt); // Eqs. 1–3
+                }
+                if let Some(bodies) = bodies {
+                    bodies.advance(dt); // Eqs. 5–9
+                }
+            }
         }
         self.t += dt;
         if (self.frame_time(self.next_frame) - self.t).abs() <= 1e-9 * dt {
@@ -106,8 +148,15 @@ impl Simulation {
 
     /// Stops a run that went unstable, naming what, where and when.
     fn check(&mut self) -> Result<(), Stop> {
-        if let Some(why) = self.fluid.as_ref().and_then(|f| f.diagnose(FLUID_SPEED_LIMIT)) {
-            return Err(Stop::Failed(format!("{why} at t = {:.6} s (step {})", self.t, self.steps)));
+        if let Some(why) = self
+            .fluid
+            .as_ref()
+            .and_then(|f| f.diagnose(FLUID_SPEED_LIMIT))
+        {
+            return Err(Stop::Failed(format!(
+                "{why} at t = {:.6} s (step {})",
+                self.t, self.steps
+            )));
         }
         let Some(bodies) = &self.bodies else {
             return Ok(());
@@ -152,8 +201,8 @@ impl Simulation {
                     vy: s.vy,
                     angle: s.angle,
                     omega: s.omega,
-                    fx: None,
-                    fy: None,
+                    fx: self.fluid.as_ref().map(|_| b.fluid_force(i)[0]),
+                    fy: self.fluid.as_ref().map(|_| b.fluid_force(i)[1]),
                 });
             }
             kinetic_energy += b.kinetic_energy();
@@ -171,6 +220,48 @@ impl Simulation {
             max_speed: fluid.map(Fluid::max_speed),
             particles,
         }
+    }
+
+    /// Sieving outcome (issue 4): the porous body's upstream face is the smallest
+    /// x_anchor − radius over the trapping particles.
+    pub fn retention(&self) -> Option<Retention> {
+        let (fluid, bodies) = (self.fluid.as_ref()?, self.bodies.as_ref()?);
+        let filter_x = self
+            .scene
+            .particles
+            .iter()
+            .filter_map(|p| p.anchor.map(|a| a[0] - p.radius()))
+            .fold(f64::INFINITY, f64::min);
+        if !filter_x.is_finite() {
+            return None;
+        }
+        let mut moving_total = 0;
+        let mut moving_downstream = 0;
+        for (i, p) in self.scene.particles.iter().enumerate() {
+            if p.kind == Kind::Moving {
+                moving_total += 1;
+                if bodies.state(i).x > filter_x {
+                    moving_downstream += 1;
+                }
+            }
+        }
+        let g = fluid.grid();
+        let (phi, alpha) = (fluid.liquid_fraction(), fluid.solid_fraction());
+        let mut liquid_downstream = 0.0;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                if (i as f64 + 0.5) * g.h > filter_x {
+                    let c = g.c(i, j);
+                    liquid_downstream += phi[c] * (1.0 - alpha[c]) * g.cell_area();
+                }
+            }
+        }
+        Some(Retention {
+            filter_x,
+            moving_downstream,
+            moving_total,
+            liquid_downstream,
+        })
     }
 
     pub fn particle_info(&self) -> Vec<ParticleInfo> {

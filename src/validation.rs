@@ -37,10 +37,19 @@ pub fn interpolate(samples: &[(f64, f64)], t: f64) -> f64 {
 /// experimental points before the front reaches the far wall (Z < wall/a), with the
 /// simulated T delayed by `delay_t` (0.175 for the gate opening, 0 for none).
 /// `front` holds (t [s], front_x [m]); `a` is the column width, `wall` the box width.
-pub fn martin_moyce_front_error(front: &[(f64, f64)], a: f64, wall: f64, g: f64, delay_t: f64) -> f64 {
+pub fn martin_moyce_front_error(
+    front: &[(f64, f64)],
+    a: f64,
+    wall: f64,
+    g: f64,
+    delay_t: f64,
+) -> f64 {
     let t_scale = (2.0 * g / a).sqrt();
     let z_wall = wall / a;
-    let points: Vec<_> = parse_tz(MARTIN_MOYCE_FRONT_CSV).into_iter().filter(|&(_, z)| z < z_wall).collect();
+    let points: Vec<_> = parse_tz(MARTIN_MOYCE_FRONT_CSV)
+        .into_iter()
+        .filter(|&(_, z)| z < z_wall)
+        .collect();
     let sum: f64 = points
         .iter()
         .map(|&(t_exp, z_exp)| {

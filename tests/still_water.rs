@@ -25,7 +25,10 @@ fn still_water_stays_still_for_one_second() {
         // 1000:1 and 10000:1
         let loaded = common::load_text(CASE, &[&format!("fluid.gas.density={ratio}")]);
         let (sim, frames) = common::run(&loaded);
-        let worst = frames.iter().map(|f| f.max_speed.unwrap()).fold(0.0, f64::max);
+        let worst = frames
+            .iter()
+            .map(|f| f.max_speed.unwrap())
+            .fold(0.0, f64::max);
         // Round-off bound: each step the gas faces see a pressure difference of two ~ρ_l g H
         // values carrying an absolute error ε ρ_l g H, turned into a velocity by Δt/(ρ_g h);
         // summed over all steps. Exact balance means nothing grows beyond that.
@@ -33,13 +36,22 @@ fn still_water_stays_still_for_one_second() {
         let p_max = 1000.0 * 9.81 * 0.296875;
         let per_step = f64::EPSILON * p_max * frames[1].dt / (rho_g * (1.0 / 32.0));
         let bound = sim.steps as f64 * per_step;
-        eprintln!("gas density {ratio}: max speed {worst:e} m/s over 1 s; round-off bound {bound:e}");
-        assert!(worst < bound, "gas density {ratio}: max speed {worst:e} m/s over 1 s > round-off bound {bound:e}");
+        eprintln!(
+            "gas density {ratio}: max speed {worst:e} m/s over 1 s; round-off bound {bound:e}"
+        );
+        assert!(
+            worst < bound,
+            "gas density {ratio}: max speed {worst:e} m/s over 1 s > round-off bound {bound:e}"
+        );
         assert!(worst < 1e-8, "gas density {ratio}: max speed {worst:e} m/s");
         let f = sim.fluid.as_ref().unwrap();
         let dv = (f.liquid_volume() - 0.296875).abs() / 0.296875;
         assert!(dv < 1e-13, "volume change {dv:e}"); // round-off of a 1024-term sum
         let phi = f.liquid_fraction();
-        assert!((phi[9 * 32 + 5] - 0.5).abs() < 1e-10, "the half-full row moved: {}", phi[9 * 32 + 5]);
+        assert!(
+            (phi[9 * 32 + 5] - 0.5).abs() < 1e-10,
+            "the half-full row moved: {}",
+            phi[9 * 32 + 5]
+        );
     }
 }

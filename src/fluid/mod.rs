@@ -37,7 +37,19 @@ pub struct Fluid {
     p: Vec<f64>,
     rho: Vec<f64>,
     rho_old: Vec<f64>,
+    /// Mixture density with the solids, ρ = Σ α_k σ_k + (1 − α) ρ_fluid (method.md, step 2).
+    rho_mix: Vec<f64>,
+    /// Solid fraction α and solid mass density Σ α_k σ_k of every cell (coupling.rs).
     solid: Vec<f64>,
+    solid_mass: Vec<f64>,
+    has_solids: bool,
+    /// Pressure acceleration −(1/ρ_f) ∂p/∂x_i on every face from the last projection, the
+    /// operator Eq. 4 integrates.
+    pub accel_x: Vec<f64>,
+    pub accel_y: Vec<f64>,
+    /// Pressure of the second (divergence-restoring) projection after the rigid-velocity
+    /// imposition; kept apart so `p` stays the pressure the forces came from.
+    p_correction: Vec<f64>,
     rhs: Vec<f64>,
     vof: vof::Vof,
     momentum: advect::Momentum,
@@ -50,7 +62,15 @@ pub struct Fluid {
 
 /// Area of the union of `boxes` inside the rectangle [x0, x1] × [y0, y1] (exact:
 /// strips between the boxes' x-edges, union of y-intervals in each strip).
-fn union_area_in(boxes: &[([f64; 2], [f64; 2])], x0: f64, x1: f64, y0: f64, y1: f64, xs: &mut Vec<f64>, ys: &mut Vec<(f64, f64)>) -> f64 {
+fn union_area_in(
+    boxes: &[([f64; 2], [f64; 2])],
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    xs: &mut Vec<f64>,
+    ys: &mut Vec<(f64, f64)>,
+) -> f64 {
     xs.clear();
     xs.push(x0);
     xs.push(x1);
@@ -95,7 +115,11 @@ fn union_area_in(boxes: &[([f64; 2], [f64; 2])], x0: f64, x1: f64, y0: f64, y1: 
 impl Fluid {
     pub fn new(spec: &FluidSpec, size: [f64; 2], gravity: [f64; 2]) -> Self {
         let [nx, ny] = spec.cells;
-        let grid = Grid { nx, ny, h: size[0] / nx as f64 };
+        let grid = Grid {
+            nx,
+            ny,
+            h: size[0] / nx as f64,
+        };
         let mut phi = vec![0.0; grid.cells()];
         let boxes: Vec<_> = spec.liquid_boxes.iter().map(|b| (b.min, b.max)).collect();
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
@@ -107,7 +131,8 @@ impl Fluid {
                 phi[grid.c(i, j)] = (a / (h * h)).clamp(0.0, 1.0);
             }
         }
-        let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0).then(|| viscous::Viscous::new(&grid));
+        let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0)
+            .then(|| viscous::Viscous::new(&grid));
         let mut fluid = Fluid {
             grid,
             rho_liquid: spec.liquid.density,
@@ -123,12 +148,23 @@ impl Fluid {
             p: vec![0.0; grid.cells()],
             rho: vec![0.0; grid.cells()],
             rho_old: vec![0.0; grid.cells()],
+            rho_mix: vec![0.0; grid.cells()],
             solid: vec![0.0; grid.cells()],
+            solid_mass: vec![0.0; grid.cells()],
+            has_solids: false,
+            accel_x: vec![0.0; grid.u_faces()],
+            accel_y: vec![0.0; grid.v_faces()],
+            p_correction: vec![0.0; grid.cells()],
             rhs: vec![0.0; grid.cells()],
             vof: vof::Vof::new(&grid),
             momentum: advect::Momentum::new(&grid),
             viscous,
-            pressure: pressure::Pressure::new(nx, ny, spec.pressure_tolerance.unwrap_or(DEFAULT_PRESSURE_TOLERANCE)),
+            pressure: pressure::Pressure::new(
+                nx,
+                ny,
+                spec.pressure_tolerance
+                    .unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
+            ),
             initial_volume: 0.0,
             phase_seconds: [0.0; 4],
         };
@@ -162,10 +198,18 @@ impl Fluid {
         self.initial_volume
     }
 
+    /// Takes the current liquid volume as the reference (after the solids are rasterized).
+    pub fn reset_initial_volume(&mut self) {
+        self.initial_volume = self.liquid_volume();
+    }
+
     /// Velocity at the centre of cell (i, j): mean of the two faces in each direction.
     pub fn cell_velocity(&self, i: usize, j: usize) -> [f64; 2] {
         let g = &self.grid;
-        [0.5 * (self.u[g.u(i, j)] + self.u[g.u(i + 1, j)]), 0.5 * (self.v[g.v(i, j)] + self.v[g.v(i, j + 1)])]
+        [
+            0.5 * (self.u[g.u(i, j)] + self.u[g.u(i + 1, j)]),
+            0.5 * (self.v[g.v(i, j)] + self.v[g.v(i, j + 1)]),
+        ]
     }
 
     fn update_density(&mut self) {
@@ -175,9 +219,46 @@ impl Fluid {
         }
     }
 
-    /// Liquid volume Σ φ h² [m² per unit depth].
+    /// Liquid volume Σ φ (1 − α) h² [m² per unit depth] (the solids displace liquid).
     pub fn liquid_volume(&self) -> f64 {
-        self.phi.iter().sum::<f64>() * self.grid.cell_area()
+        let sum: f64 = if self.has_solids {
+            self.phi
+                .iter()
+                .zip(&self.solid)
+                .map(|(f, a)| f * (1.0 - a))
+                .sum()
+        } else {
+            self.phi.iter().sum()
+        };
+        sum * self.grid.cell_area()
+    }
+
+    /// Solid fraction and solid mass per cell, to be filled by the coupling.
+    pub fn solids_mut(&mut self) -> (&mut [f64], &mut [f64]) {
+        self.has_solids = true;
+        (&mut self.solid, &mut self.solid_mass)
+    }
+
+    /// Cell mixture density used by the projection [kg/m³].
+    pub fn mixture_density(&self) -> &[f64] {
+        if self.has_solids {
+            &self.rho_mix
+        } else {
+            &self.rho
+        }
+    }
+
+    pub fn u_faces_mut(&mut self) -> (&mut [f64], &mut [f64]) {
+        (&mut self.u, &mut self.v)
+    }
+
+    pub fn gravity(&self) -> [f64; 2] {
+        self.gravity
+    }
+
+    /// Viscous acceleration increments Δt·a of the last step (None when inviscid).
+    pub fn viscous_increments(&self) -> Option<(&[f64], &[f64])> {
+        self.viscous.as_ref().map(|v| v.increments())
     }
 
     /// Kinetic energy ½ Σ ρ_f u_f² h² over all faces [J per unit depth].
@@ -215,12 +296,19 @@ impl Fluid {
     /// Surge front: centre x of the right-most bottom-row cell with φ > ½ [m].
     pub fn front_x(&self) -> f64 {
         let g = &self.grid;
-        (0..g.nx).rev().find(|&i| self.phi[g.c(i, 0)] > 0.5).map_or(0.0, |i| (i as f64 + 0.5) * g.h)
+        (0..g.nx)
+            .rev()
+            .find(|&i| self.phi[g.c(i, 0)] > 0.5)
+            .map_or(0.0, |i| (i as f64 + 0.5) * g.h)
     }
 
     /// Smallest and largest φ (boundedness check).
     pub fn phi_range(&self) -> (f64, f64) {
-        self.phi.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| (a.min(f), b.max(f)))
+        self.phi
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
+                (a.min(f), b.max(f))
+            })
     }
 
     /// The largest stable step: advective CFL combined with gravity (Kang, Fedkiw & Liu
@@ -232,15 +320,25 @@ impl Fluid {
         let c = umax / h + vmax / h;
         let gmag = (self.gravity[0].powi(2) + self.gravity[1].powi(2)).sqrt();
         let rate = 0.5 * (c + (c * c + 4.0 * gmag / h).sqrt());
-        let mut dt = if rate > 0.0 { self.cfl / rate } else { f64::INFINITY };
+        let mut dt = if rate > 0.0 {
+            self.cfl / rate
+        } else {
+            f64::INFINITY
+        };
         if let Some(v) = &self.viscous {
             dt = dt.min(v.stable_dt(self));
         }
         dt
     }
 
-    /// One fluid step (see the module comment).
+    /// One fluid step without solids (see the module comment).
     pub fn step(&mut self, dt: f64) {
+        self.predict(dt);
+        self.project(dt);
+    }
+
+    /// Steps 1–3: φ advected, momentum advected, gravity and viscosity → u*.
+    pub fn predict(&mut self, dt: f64) {
         let g = self.grid;
         let t0 = std::time::Instant::now();
         self.rho_old.copy_from_slice(&self.rho);
@@ -266,9 +364,11 @@ impl Fluid {
             self.viscous = Some(visc);
         }
         let t3 = std::time::Instant::now();
-        self.project(dt); // 4.
-        let t4 = std::time::Instant::now();
-        for (acc, (a, b)) in self.phase_seconds.iter_mut().zip([(t0, t1), (t1, t2), (t2, t3), (t3, t4)]) {
+        for (acc, (a, b)) in self
+            .phase_seconds
+            .iter_mut()
+            .zip([(t0, t1), (t1, t2), (t2, t3)])
+        {
             *acc += (b - a).as_secs_f64();
         }
     }
@@ -287,18 +387,48 @@ impl Fluid {
         }
     }
 
+    /// Step 4, the projection (Eq. 1) with the mixture density; keeps p and the face
+    /// pressure accelerations for Eq. 4.
+    pub fn project(&mut self, dt: f64) {
+        let mut p = std::mem::take(&mut self.p);
+        self.projection(dt, &mut p, true);
+        self.p = p;
+    }
+
+    /// A second projection after the rigid-velocity imposition, so φ is always advected by
+    /// a divergence-free field (the liquid volume stays conserved); its pressure is
+    /// discarded.
+    pub fn restore_divergence_free(&mut self, dt: f64) {
+        let mut p = std::mem::take(&mut self.p_correction);
+        self.projection(dt, &mut p, false);
+        self.p_correction = p;
+    }
+
     /// Face density: the mean of the two cells (the same ρ_f in the Poisson operator and in
     /// the correction, so hydrostatics balance exactly).
-    fn project(&mut self, dt: f64) {
+    fn projection(&mut self, dt: f64, p: &mut [f64], keep_accel: bool) {
+        let t0 = std::time::Instant::now();
         let g = self.grid;
+        if self.has_solids {
+            for c in 0..g.cells() {
+                self.rho_mix[c] = self.solid_mass[c] + (1.0 - self.solid[c]) * self.rho[c];
+            }
+        }
+        let rho: &[f64] = if self.has_solids {
+            &self.rho_mix
+        } else {
+            &self.rho
+        };
         for j in 0..g.ny {
             for i in 1..g.nx {
-                self.pressure.set_x_face(i, j, 2.0 / (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]));
+                self.pressure
+                    .set_x_face(i, j, 2.0 / (rho[g.c(i - 1, j)] + rho[g.c(i, j)]));
             }
         }
         for j in 1..g.ny {
             for i in 0..g.nx {
-                self.pressure.set_y_face(i, j, 2.0 / (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]));
+                self.pressure
+                    .set_y_face(i, j, 2.0 / (rho[g.c(i, j - 1)] + rho[g.c(i, j)]));
             }
         }
         self.pressure.update_hierarchy();
@@ -306,24 +436,36 @@ impl Fluid {
         let s = g.h / dt;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)] - self.v[g.v(i, j)];
+                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)]
+                    - self.v[g.v(i, j)];
                 self.rhs[g.c(i, j)] = -s * div;
             }
         }
-        self.pressure.solve(&self.rhs, &mut self.p);
-        let k = dt / g.h;
+        self.pressure.solve(&self.rhs, p);
+        let inv_h = 1.0 / g.h;
         for j in 0..g.ny {
             for i in 1..g.nx {
-                let a = 2.0 / (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]);
-                self.u[g.u(i, j)] -= k * a * (self.p[g.c(i, j)] - self.p[g.c(i - 1, j)]);
+                let a = -2.0 / (rho[g.c(i - 1, j)] + rho[g.c(i, j)])
+                    * (p[g.c(i, j)] - p[g.c(i - 1, j)])
+                    * inv_h;
+                self.u[g.u(i, j)] += dt * a;
+                if keep_accel {
+                    self.accel_x[g.u(i, j)] = a;
+                }
             }
         }
         for j in 1..g.ny {
             for i in 0..g.nx {
-                let a = 2.0 / (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]);
-                self.v[g.v(i, j)] -= k * a * (self.p[g.c(i, j)] - self.p[g.c(i, j - 1)]);
+                let a = -2.0 / (rho[g.c(i, j - 1)] + rho[g.c(i, j)])
+                    * (p[g.c(i, j)] - p[g.c(i, j - 1)])
+                    * inv_h;
+                self.v[g.v(i, j)] += dt * a;
+                if keep_accel {
+                    self.accel_y[g.v(i, j)] = a;
+                }
             }
         }
+        self.phase_seconds[3] += t0.elapsed().as_secs_f64();
     }
 
     /// Largest |∇·u| h (a face-velocity scale) after the projection [m/s].
@@ -332,7 +474,8 @@ impl Fluid {
         let mut m: f64 = 0.0;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)] - self.v[g.v(i, j)];
+                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)]
+                    - self.v[g.v(i, j)];
                 m = m.max(div.abs());
             }
         }
@@ -365,7 +508,9 @@ impl Fluid {
             for i in 0..g.nx {
                 let (f, p) = (self.phi[g.c(i, j)], self.p[g.c(i, j)]);
                 if !f.is_finite() || !p.is_finite() {
-                    return Some(format!("non-finite liquid fraction {f} or pressure {p} in cell ({i}, {j})"));
+                    return Some(format!(
+                        "non-finite liquid fraction {f} or pressure {p} in cell ({i}, {j})"
+                    ));
                 }
             }
         }

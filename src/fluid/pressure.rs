@@ -72,7 +72,10 @@ impl Level {
     fn apply_at(&self, x: &[f64], c: usize) -> f64 {
         let s = self.stride();
         let xc = x[c];
-        self.aw[c] * (xc - x[c - 1]) + self.ae[c] * (xc - x[c + 1]) + self.a_s[c] * (xc - x[c - s]) + self.an[c] * (xc - x[c + s])
+        self.aw[c] * (xc - x[c - 1])
+            + self.ae[c] * (xc - x[c + 1])
+            + self.a_s[c] * (xc - x[c - s])
+            + self.an[c] * (xc - x[c + s])
     }
 
     fn apply(&self, x: &[f64], out: &mut [f64]) {
@@ -179,7 +182,12 @@ impl Pressure {
             for j in 0..c.ny {
                 for i in 0..c.nx {
                     let cc = c.at(i, j);
-                    let (f00, f10, f01, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j), f.at(2 * i, 2 * j + 1), f.at(2 * i + 1, 2 * j + 1));
+                    let (f00, f10, f01, f11) = (
+                        f.at(2 * i, 2 * j),
+                        f.at(2 * i + 1, 2 * j),
+                        f.at(2 * i, 2 * j + 1),
+                        f.at(2 * i + 1, 2 * j + 1),
+                    );
                     c.aw[cc] = 0.5 * (f.aw[f00] + f.aw[f01]);
                     c.ae[cc] = 0.5 * (f.ae[f10] + f.ae[f11]);
                     c.a_s[cc] = 0.5 * (f.a_s[f00] + f.a_s[f10]);
@@ -262,7 +270,11 @@ impl Pressure {
         }
         let mut rr = dot(&self.r, &self.r).sqrt();
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
-        let amax = self.levels[0].inv_diag.iter().fold(0.0f64, |a, &d| if d > 0.0 { a.max(1.0 / d) } else { a });
+        let amax =
+            self.levels[0]
+                .inv_diag
+                .iter()
+                .fold(0.0f64, |a, &d| if d > 0.0 { a.max(1.0 / d) } else { a });
         let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
         let target = (self.tolerance * norm_b).max(1e-15 * amax * pmax);
         let mut it = 0;
@@ -326,11 +338,23 @@ mod tests {
         }
         for j in 1..ny {
             for i in 0..nx {
-                p.set_y_face(i, j, if j < 20 { 1e-3 } else if j == 20 { 2.0 / 1001.0 } else { 1.0 });
+                p.set_y_face(
+                    i,
+                    j,
+                    if j < 20 {
+                        1e-3
+                    } else if j == 20 {
+                        2.0 / 1001.0
+                    } else {
+                        1.0
+                    },
+                );
             }
         }
         p.update_hierarchy();
-        let mut rhs: Vec<f64> = (0..nx * ny).map(|k| ((k * 7919) % 101) as f64 - 50.0).collect();
+        let mut rhs: Vec<f64> = (0..nx * ny)
+            .map(|k| ((k * 7919) % 101) as f64 - 50.0)
+            .collect();
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         rhs.iter_mut().for_each(|x| *x -= mean);
         let mut x = vec![0.0; nx * ny];

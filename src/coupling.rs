@@ -1,0 +1,216 @@
+//! Solid and fluid coupled as in MICS (method.md, "How the solid and the fluid are
+//! coupled"): the disks are one more phase of the same flow.
+//!
+//! - `rasterize`: the solid fraction α of every cell and every staggered face, from each
+//!   disk's geometry, only in the cells near it; the cell solid mass Σ α_k σ_k.
+//! - `fluid_forces`: Eq. 4, f_i = Σ_cells α_k ΔV σ_k [−(1/ρ) ∂p/∂x_i + viscous], with the
+//!   projection's own face accelerations averaged to cell centres; with viscosity the
+//!   torque Σ r × f_cell as well (pressure through a disk's centre exerts none).
+//! - `impose_rigid_velocity`: u ← (1 − α_f) u + α_f (v + ω × (x − x_c)) on the faces a
+//!   disk covers, so the flow goes around and between the particles.
+
+use crate::bodies::Bodies;
+use crate::fluid::Fluid;
+
+/// Sub-samples per cell side for cells the disk boundary cuts (area error ≲ 1/(2·8²)).
+const SUBSAMPLES: usize = 8;
+
+/// Area fraction of the square [x0, x0+h] × [y0, y0+h] inside the disk (centre c, radius r).
+fn disk_square_fraction(cx: f64, cy: f64, r: f64, x0: f64, y0: f64, h: f64) -> f64 {
+    let (mx, my) = (x0 + 0.5 * h, y0 + 0.5 * h);
+    let d = ((mx - cx).powi(2) + (my - cy).powi(2)).sqrt();
+    let half_diag = std::f64::consts::FRAC_1_SQRT_2 * h;
+    if d >= r + half_diag {
+        return 0.0;
+    }
+    if d <= r - half_diag {
+        return 1.0;
+    }
+    let step = h / SUBSAMPLES as f64;
+    let mut inside = 0usize;
+    for a in 0..SUBSAMPLES {
+        let y = y0 + (a as f64 + 0.5) * step - cy;
+        for b in 0..SUBSAMPLES {
+            let x = x0 + (b as f64 + 0.5) * step - cx;
+            if x * x + y * y <= r * r {
+                inside += 1;
+            }
+        }
+    }
+    inside as f64 / (SUBSAMPLES * SUBSAMPLES) as f64
+}
+
+/// The cells (and faces) one disk covers, with their fractions; reused every step.
+#[derive(Default)]
+struct Footprint {
+    cells: Vec<(usize, f64)>,
+    u_faces: Vec<(usize, f64)>,
+    v_faces: Vec<(usize, f64)>,
+}
+
+pub struct Coupling {
+    footprints: Vec<Footprint>,
+    radius: Vec<f64>,
+    density: Vec<f64>,
+}
+
+impl Coupling {
+    pub fn new(bodies: &Bodies, radii: Vec<f64>, densities: Vec<f64>) -> Self {
+        Coupling {
+            footprints: (0..bodies.len()).map(|_| Footprint::default()).collect(),
+            radius: radii,
+            density: densities,
+        }
+    }
+
+    /// α of every cell and face from the disks' current positions (method.md, step 1–2).
+    pub fn rasterize(&mut self, bodies: &Bodies, fluid: &mut Fluid) {
+        let g = *fluid.grid();
+        let (nx, ny, h) = (g.nx, g.ny, g.h);
+        // Clear only what the disks covered last time.
+        {
+            let (alpha, mass) = fluid.solids_mut();
+            for fp in &self.footprints {
+                for &(c, _) in &fp.cells {
+                    alpha[c] = 0.0;
+                    mass[c] = 0.0;
+                }
+            }
+        }
+        for (k, fp) in self.footprints.iter_mut().enumerate() {
+            let s = bodies.state(k);
+            let (r, sigma) = (self.radius[k], self.density[k]);
+            fp.cells.clear();
+            fp.u_faces.clear();
+            fp.v_faces.clear();
+            let lo = |x: f64| ((x - r) / h - 1.0).floor().max(0.0) as usize;
+            let hi = |x: f64, n: usize| (((x + r) / h + 1.0).ceil() as usize).min(n);
+            let (i0, i1, j0, j1) = (lo(s.x), hi(s.x, nx), lo(s.y), hi(s.y, ny));
+            let (mut full, mut cut) = (0.0, 0.0);
+            for j in j0..j1 {
+                for i in i0..i1 {
+                    let a = disk_square_fraction(s.x, s.y, r, i as f64 * h, j as f64 * h, h);
+                    if a > 0.0 {
+                        fp.cells.push((g.c(i, j), a));
+                        if a >= 1.0 {
+                            full += 1.0;
+                        } else {
+                            cut += a;
+                        }
+                    }
+                }
+            }
+            // Scale the cut cells so Σ α h² is the disk's exact area π r²: the solid mass in
+            // the grid then equals the body's mass (neutral buoyancy holds exactly).
+            let scale = if cut > 0.0 {
+                ((std::f64::consts::PI * r * r / (h * h) - full) / cut).max(0.0)
+            } else {
+                1.0
+            };
+            let (alpha, mass) = fluid.solids_mut();
+            for (c, a) in fp.cells.iter_mut() {
+                if *a < 1.0 {
+                    *a = (*a * scale).min(1.0);
+                }
+                alpha[*c] = (alpha[*c] + *a).min(1.0);
+                mass[*c] += *a * sigma;
+            }
+            // u-face control volumes: squares centred on (i h, (j + ½) h)
+            for j in j0..j1 {
+                for i in i0.max(1)..i1.min(nx) {
+                    let a =
+                        disk_square_fraction(s.x, s.y, r, (i as f64 - 0.5) * h, j as f64 * h, h);
+                    if a > 0.0 {
+                        fp.u_faces.push((g.u(i, j), a));
+                    }
+                }
+            }
+            for j in j0.max(1)..j1.min(ny) {
+                for i in i0..i1 {
+                    let a =
+                        disk_square_fraction(s.x, s.y, r, i as f64 * h, (j as f64 - 0.5) * h, h);
+                    if a > 0.0 {
+                        fp.v_faces.push((g.v(i, j), a));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Eq. 4 (and the viscous torque) for every disk, handed to the bodies; uses the
+    /// footprints of the last `rasterize`.
+    pub fn fluid_forces(&self, fluid: &Fluid, bodies: &mut Bodies, dt: f64) {
+        let g = *fluid.grid();
+        let (nx, h) = (g.nx, g.h);
+        let area = g.cell_area();
+        let visc = fluid.viscous_increments();
+        for (k, fp) in self.footprints.iter().enumerate() {
+            let s = bodies.state(k);
+            let sigma = self.density[k];
+            let (mut fx, mut fy, mut torque) = (0.0, 0.0, 0.0);
+            for &(c, a) in &fp.cells {
+                let (i, j) = (c % nx, c / nx);
+                let (w, e, so, n) = (g.u(i, j), g.u(i + 1, j), g.v(i, j), g.v(i, j + 1));
+                // the bracket of Eq. 4 at the cell centre: mean of its two faces
+                let mut ax = 0.5 * (fluid.accel_x[w] + fluid.accel_x[e]);
+                let mut ay = 0.5 * (fluid.accel_y[so] + fluid.accel_y[n]);
+                if let Some((du, dv)) = visc {
+                    ax += 0.5 * (du[w] + du[e]) / dt;
+                    ay += 0.5 * (dv[so] + dv[n]) / dt;
+                }
+                let m = a * area * sigma; // solid mass in the cell
+                fx += m * ax;
+                fy += m * ay;
+                if visc.is_some() {
+                    let (rx, ry) = ((i as f64 + 0.5) * h - s.x, (j as f64 + 0.5) * h - s.y);
+                    torque += m * (rx * ay - ry * ax);
+                }
+            }
+            bodies.set_fluid_force(k, fx, fy, torque);
+        }
+    }
+
+    /// u ← (1 − α_f) u + α_f u_rigid on the faces each disk covers (method.md, step 6).
+    pub fn impose_rigid_velocity(&self, bodies: &Bodies, fluid: &mut Fluid) {
+        let g = *fluid.grid();
+        let (nx, h) = (g.nx, g.h);
+        let (u, v) = fluid.u_faces_mut();
+        for (k, fp) in self.footprints.iter().enumerate() {
+            let s = bodies.state(k);
+            for &(f, a) in &fp.u_faces {
+                let j = f / (nx + 1);
+                let y = (j as f64 + 0.5) * h;
+                let rigid = s.vx - s.omega * (y - s.y);
+                u[f] = (1.0 - a) * u[f] + a * rigid;
+            }
+            for &(f, a) in &fp.v_faces {
+                let i = f % nx;
+                let x = (i as f64 + 0.5) * h;
+                let rigid = s.vy + s.omega * (x - s.x);
+                v[f] = (1.0 - a) * v[f] + a * rigid;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::disk_square_fraction;
+
+    #[test]
+    fn rasterized_disk_area_is_accurate() {
+        let (r, h) = (0.05, 1.0 / 128.0);
+        let (cx, cy) = (0.5031, 0.4987);
+        let mut area = 0.0;
+        for j in 0..128 {
+            for i in 0..128 {
+                area += disk_square_fraction(cx, cy, r, i as f64 * h, j as f64 * h, h) * h * h;
+            }
+        }
+        let exact = std::f64::consts::PI * r * r;
+        assert!(
+            ((area - exact) / exact).abs() < 2e-3,
+            "area {area} vs {exact}"
+        );
+    }
+}

@@ -1,0 +1,175 @@
+//! Particles in the flow (issue 4): the physics a user checks first. Set-ups and tolerances
+//! are argued in docs/validation.md ("Particles in the flow").
+
+mod common;
+
+/// A 1 m box with liquid up to `level`, one moving disk of diameter 0.1 m.
+fn scene(
+    cells: usize,
+    level: f64,
+    density: f64,
+    center: [f64; 2],
+    end: f64,
+    extra: &str,
+) -> String {
+    format!(
+        r#"
+[domain]
+size = [1.0, 1.0]
+gravity = [0.0, -9.81]
+[time]
+end = {end}
+output_interval = {out}
+max_dt = 0.001
+[fluid]
+cells = [{cells}, {cells}]
+liquid = {{ density = 1000.0 }}
+gas = {{ density = 1.0 }}
+{extra}
+[[fluid.liquid_boxes]]
+min = [0.0, 0.0]
+max = [1.0, {level}]
+[moving]
+diameter = 0.1
+density = {density}
+[[particles]]
+kind = "moving"
+center = [{x}, {y}]
+"#,
+        out = (end / 50.0).min(0.01),
+        x = center[0],
+        y = center[1],
+    )
+}
+
+/// Acceleration over the first step of a disk released at rest in still liquid.
+fn initial_acceleration(cells: usize, density: f64) -> f64 {
+    let text = scene(cells, 1.0, density, [0.5, 0.5], 0.001, "");
+    let loaded = common::load_text(&text, &[]);
+    let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
+    sim.step().unwrap();
+    let v = sim.bodies.as_ref().unwrap().state(0).vy;
+    v / sim.t
+}
+
+#[test]
+fn released_disk_starts_with_the_added_mass_acceleration() {
+    let g = 9.81;
+    // Walls 5 d away raise C_a a little: for a cylinder centred in a circular container of
+    // radius b, C_a = (b² + R²)/(b² − R²) = 1.020 with b = 0.5 m, R = 0.05 m.
+    let ca = (0.25 + 0.0025) / (0.25 - 0.0025);
+    for density in [2000.0, 500.0] {
+        let r = density / 1000.0;
+        let theory = -(r - 1.0) / (r + ca) * g;
+        let buoyancy_only = -(r - 1.0) / r * g;
+        let a: Vec<f64> = [64, 128, 256]
+            .iter()
+            .map(|&n| initial_acceleration(n, density))
+            .collect();
+        let err: Vec<f64> = a.iter().map(|x| ((x - theory) / theory).abs()).collect();
+        let extrapolated = 2.0 * a[2] - a[1]; // first order in h
+        eprintln!(
+            "σ = {density}: a = {a:?} m/s², theory {theory:.4} (no added mass {buoyancy_only:.4}); errors {err:?}; extrapolated {extrapolated:.4}"
+        );
+        assert!(
+            err[2] < err[1] && err[1] < err[0],
+            "error must fall with the grid: {err:?}"
+        );
+        assert!(err[2] < 0.05, "256² error {} > 5 %", err[2]);
+        assert!(
+            ((extrapolated - theory) / theory).abs() < 0.02,
+            "extrapolated {extrapolated} vs {theory}"
+        );
+        // and clearly not the buoyancy-only value
+        assert!(((a[2] - buoyancy_only) / buoyancy_only).abs() > 0.2);
+    }
+}
+
+#[test]
+fn neutrally_buoyant_disk_stays_put() {
+    let text = scene(64, 1.0, 1000.0, [0.5, 0.5], 0.5, "");
+    let (sim, frames) = common::run(&common::load_text(&text, &[]));
+    let s = sim.bodies.as_ref().unwrap().state(0);
+    let drift = ((s.x - 0.5).powi(2) + (s.y - 0.5).powi(2)).sqrt();
+    let speed = frames
+        .iter()
+        .map(|f| f.max_speed.unwrap())
+        .fold(0.0, f64::max);
+    eprintln!("neutral disk: drift {drift:e} m after 0.5 s, max fluid speed {speed:e} m/s");
+    assert!(drift < 1e-6, "drift {drift} m"); // 1e-5 of the diameter
+}
+
+#[test]
+fn light_disk_floats_at_its_archimedes_draft() {
+    // σ/ρ = 0.5: half submerged, the centre on the free surface (references §3). A viscous
+    // liquid damps the heave so the equilibrium can be read off.
+    let level = 0.5;
+    let text = scene(64, level, 500.0, [0.5, 0.56], 3.0, "");
+    let loaded = common::load_text(&text, &["fluid.liquid.viscosity=5.0"]);
+    let (_sim, frames) = common::run(&loaded);
+    // The disk displaces liquid: the free surface rises by the submerged area / width.
+    let submerged = 0.5 * std::f64::consts::PI * 0.05 * 0.05;
+    let surface = level + submerged / 1.0;
+    let late: Vec<f64> = frames
+        .iter()
+        .filter(|f| f.t >= 2.0)
+        .map(|f| f.particles[0].y)
+        .collect();
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    let swing = late.iter().fold(0.0f64, |m, y| m.max((y - mean).abs()));
+    let h = 1.0 / 64.0;
+    eprintln!(
+        "floating disk: centre {mean:.5} m, surface {surface:.5} m, residual heave ±{swing:.2e} m"
+    );
+    assert!(
+        (mean - surface).abs() < h,
+        "centre {mean} vs expected {surface} (±1 cell = {h})"
+    );
+    assert!(swing < 0.5 * h, "still heaving ±{swing} m");
+}
+
+#[test]
+fn heavy_disk_settles_and_rests_on_the_floor() {
+    let text = scene(64, 0.5, 2000.0, [0.5, 0.25], 1.5, "");
+    let (_sim, frames) = common::run(&common::load_text(&text, &[]));
+    let late: Vec<_> = frames
+        .iter()
+        .filter(|f| f.t >= 1.0)
+        .map(|f| f.particles[0])
+        .collect();
+    let (first, last) = (late[0], late[late.len() - 1]);
+    let creep = ((last.x - first.x).powi(2) + (last.y - first.y).powi(2)).sqrt();
+    let jitter = late
+        .iter()
+        .map(|p| p.vy.abs().max(p.vx.abs()))
+        .fold(0.0, f64::max);
+    eprintln!("settled disk: y = {:.5} m (R = 0.05), creep {creep:.2e} m over 0.5 s, max speed {jitter:.2e} m/s", last.y);
+    // rapier's allowed overlap is 0.5 % of a diameter: the centre sits within 1 mm of R.
+    assert!((last.y - 0.05).abs() < 1e-3, "rests at y = {}", last.y);
+    assert!(creep < 1e-4, "creeps {creep} m in 0.5 s");
+    assert!(jitter < 1e-2, "jitters at {jitter} m/s");
+}
+
+#[test]
+fn liquid_volume_is_conserved_as_a_disk_falls_through_the_surface() {
+    let text = scene(64, 0.4, 2000.0, [0.5, 0.6], 0.6, "");
+    let (sim, frames) = common::run(&common::load_text(&text, &[]));
+    let fluid = sim.fluid.as_ref().unwrap();
+    // Σ φ over the whole grid (φ is also carried inside the disk): exact to round-off.
+    let phi_total: f64 = fluid.liquid_fraction().iter().sum::<f64>() * fluid.grid().cell_area();
+    let drift_phi = (phi_total - 0.4).abs() / 0.4;
+    // The liquid outside the solid, Σ φ (1 − α): changes only by what the disk carries in.
+    let v0 = frames[0].liquid_volume.unwrap();
+    let worst = frames
+        .iter()
+        .map(|f| (f.liquid_volume.unwrap() - v0).abs() / v0)
+        .fold(0.0, f64::max);
+    let y_end = frames.last().unwrap().particles[0].y;
+    eprintln!("falling disk (to y = {y_end:.3}): Σφ drift {drift_phi:.2e}, liquid volume drift {worst:.2e}");
+    assert!(
+        y_end < 0.3,
+        "the disk should have crossed the surface (y = {y_end})"
+    );
+    assert!(drift_phi < 1e-10, "Σφ drift {drift_phi}");
+    assert!(worst < 5e-3, "liquid volume drift {worst}");
+}
