@@ -137,36 +137,58 @@ impl Coupling {
         }
     }
 
-    /// Eq. 4 (and the viscous torque) for every disk, handed to the bodies; uses the
-    /// footprints of the last `rasterize`.
-    pub fn fluid_forces(&self, fluid: &Fluid, bodies: &mut Bodies, dt: f64) {
+    /// Σ_cells α_k ΔV σ_k a_cell over disk k's footprint, and its moment about the centre:
+    /// a_cell = the mean of the two face accelerations in each direction (pressure, plus
+    /// the viscous increments / Δt when given).
+    fn integrate(
+        &self,
+        k: usize,
+        fluid: &Fluid,
+        bodies: &Bodies,
+        viscous: Option<(&[f64], &[f64], f64)>,
+    ) -> [f64; 3] {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
-        let area = g.cell_area();
-        let visc = fluid.viscous_increments();
-        for (k, fp) in self.footprints.iter().enumerate() {
-            let s = bodies.state(k);
-            let sigma = self.density[k];
-            let (mut fx, mut fy, mut torque) = (0.0, 0.0, 0.0);
-            for &(c, a) in &fp.cells {
-                let (i, j) = (c % nx, c / nx);
-                let (w, e, so, n) = (g.u(i, j), g.u(i + 1, j), g.v(i, j), g.v(i, j + 1));
-                // the bracket of Eq. 4 at the cell centre: mean of its two faces
-                let mut ax = 0.5 * (fluid.accel_x[w] + fluid.accel_x[e]);
-                let mut ay = 0.5 * (fluid.accel_y[so] + fluid.accel_y[n]);
-                if let Some((du, dv)) = visc {
-                    ax += 0.5 * (du[w] + du[e]) / dt;
-                    ay += 0.5 * (dv[so] + dv[n]) / dt;
-                }
-                let m = a * area * sigma; // solid mass in the cell
-                fx += m * ax;
-                fy += m * ay;
-                if visc.is_some() {
-                    let (rx, ry) = ((i as f64 + 0.5) * h - s.x, (j as f64 + 0.5) * h - s.y);
-                    torque += m * (rx * ay - ry * ax);
-                }
+        let s = bodies.state(k);
+        let solid_density = self.density[k] * g.cell_area();
+        let [mut fx, mut fy, mut torque] = [0.0; 3];
+        for &(c, a) in &self.footprints[k].cells {
+            let (i, j) = (c % nx, c / nx);
+            let (w, e, so, n) = (g.u(i, j), g.u(i + 1, j), g.v(i, j), g.v(i, j + 1));
+            let mut ax = 0.5 * (fluid.accel_x[w] + fluid.accel_x[e]);
+            let mut ay = 0.5 * (fluid.accel_y[so] + fluid.accel_y[n]);
+            if let Some((du, dv, dt)) = viscous {
+                ax += 0.5 * (du[w] + du[e]) / dt;
+                ay += 0.5 * (dv[so] + dv[n]) / dt;
             }
-            bodies.set_fluid_force(k, fx, fy, torque);
+            let m = a * solid_density; // solid mass in the cell
+            fx += m * ax;
+            fy += m * ay;
+            let (rx, ry) = ((i as f64 + 0.5) * h - s.x, (j as f64 + 0.5) * h - s.y);
+            torque += m * (rx * ay - ry * ax);
+        }
+        [fx, fy, torque]
+    }
+
+    /// Eq. 4 (and, with viscosity, the torque) for every disk, handed to the bodies; uses
+    /// the footprints of the last `rasterize` and the accelerations of the projection.
+    pub fn fluid_forces(&self, fluid: &Fluid, bodies: &mut Bodies, dt: f64) {
+        let viscous = fluid.viscous_increments().map(|(du, dv)| (du, dv, dt));
+        for k in 0..self.footprints.len() {
+            let [fx, fy, torque] = self.integrate(k, fluid, bodies, viscous);
+            // a pressure through a disk's centre exerts no torque: only the viscous one counts
+            bodies.set_fluid_force(k, fx, fy, if viscous.is_some() { torque } else { 0.0 });
+        }
+    }
+
+    /// After the divergence-restoring projection: the impulse that projection gave the
+    /// solid part of the mixture goes to the bodies (Patankar's rigid projection,
+    /// M ΔU = Σ α σ ΔV Δu), so the momentum it moves is not lost between fluid and solid.
+    pub fn correction_impulses(&self, fluid: &Fluid, bodies: &mut Bodies, dt: f64) {
+        for k in 0..self.footprints.len() {
+            let [jx, jy, jt] = self.integrate(k, fluid, bodies, None);
+            let (m, inertia) = (bodies.mass(k), bodies.inertia(k));
+            bodies.add_velocity(k, jx * dt / m, jy * dt / m, jt * dt / inertia);
         }
     }
 

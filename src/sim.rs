@@ -127,6 +127,7 @@ impl Simulation {
                 coupling.rasterize(bodies, fluid); // α at the new positions
                 coupling.impose_rigid_velocity(bodies, fluid);
                 fluid.restore_divergence_free(dt); // so φ is advected by a solenoidal field
+                coupling.correction_impulses(fluid, bodies, dt); // its impulse on the solids
             }
             (fluid, bodies, _) => {
                 if let Some(fluid) = fluid {

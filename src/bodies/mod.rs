@@ -182,6 +182,18 @@ impl Bodies {
         self.fluid_force[i] = [fx, fy, torque];
     }
 
+    /// Adds a velocity change (an impulse / mass) to disk `i`.
+    pub fn add_velocity(&mut self, i: usize, dvx: f64, dvy: f64, domega: f64) {
+        let b = &mut self.world.bodies[self.disks[i].handle];
+        let (v, w) = (b.linvel(), b.angvel());
+        b.set_linvel(Vector::new(v.x + dvx, v.y + dvy), false);
+        b.set_angvel(w + domega, false);
+    }
+
+    pub fn inertia(&self, i: usize) -> f64 {
+        self.disks[i].inertia
+    }
+
     pub fn fluid_force(&self, i: usize) -> [f64; 3] {
         self.fluid_force[i]
     }

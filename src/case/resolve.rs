@@ -146,6 +146,7 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
             ("damping_ratio", d.damping_ratio.is_some()),
             ("damping", d.damping.is_some()),
             ("rest_length", d.rest_length.is_some()),
+            ("initial_sag", d.initial_sag.is_some()),
         ]
     };
     for (key, given) in moving_only_keys(&file.moving) {
@@ -242,7 +243,7 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
             ),
         ));
     }
-    let center = finite2(&key("center"), p.center)?;
+    let mut center = finite2(&key("center"), p.center)?;
     let velocity = finite2(&key("velocity"), p.velocity.unwrap_or([0.0, 0.0]))?;
 
     let (anchor, spring) = match p.kind {
@@ -253,6 +254,7 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
                 ("damping_ratio", p.damping_ratio.is_some()),
                 ("damping", p.damping.is_some()),
                 ("rest_length", p.rest_length.is_some()),
+                ("initial_sag", p.initial_sag.is_some()),
             ] {
                 if given {
                     return Err(CaseError::invalid(
@@ -297,6 +299,15 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
                 &key("rest_length"),
                 p.rest_length.or(defaults.rest_length).unwrap_or(0.0),
             )?;
+            if p.initial_sag.or(defaults.initial_sag).unwrap_or(false) {
+                // k (r − r_0) = m |g| along g: the static equilibrium under gravity
+                let [gx, gy] = file.domain.gravity;
+                let gmag = (gx * gx + gy * gy).sqrt();
+                if gmag > 0.0 {
+                    let r = rest_length + mass * gmag / stiffness;
+                    center = [anchor[0] + r * gx / gmag, anchor[1] + r * gy / gmag];
+                }
+            }
             (
                 Some(anchor),
                 Some(Spring {

@@ -53,6 +53,9 @@ pub struct KindDefaults {
     pub damping_ratio: Option<f64>,
     pub damping: Option<f64>,
     pub rest_length: Option<f64>,
+    /// Trapping only: start displaced from the anchor by the static sag under gravity,
+    /// r_0 + m|g|/k along g, instead of at the anchor (no gravity-driven ringing).
+    pub initial_sag: Option<bool>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
@@ -92,6 +95,8 @@ pub struct ParticleSpec {
     pub damping: Option<f64>,
     #[serde(default)]
     pub rest_length: Option<f64>,
+    #[serde(default)]
+    pub initial_sag: Option<bool>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]

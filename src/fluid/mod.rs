@@ -43,8 +43,8 @@ pub struct Fluid {
     solid: Vec<f64>,
     solid_mass: Vec<f64>,
     has_solids: bool,
-    /// Pressure acceleration −(1/ρ_f) ∂p/∂x_i on every face from the last projection, the
-    /// operator Eq. 4 integrates.
+    /// Pressure acceleration −(1/ρ_f) ∂p/∂x_i on every face from the last projection (the
+    /// operator Eq. 4 integrates).
     pub accel_x: Vec<f64>,
     pub accel_y: Vec<f64>,
     /// Pressure of the second (divergence-restoring) projection after the rigid-velocity
@@ -387,26 +387,27 @@ impl Fluid {
         }
     }
 
-    /// Step 4, the projection (Eq. 1) with the mixture density; keeps p and the face
-    /// pressure accelerations for Eq. 4.
+    /// Step 4, the projection (Eq. 1) with the mixture density; keeps p, and the face
+    /// pressure accelerations for Eq. 4 in `accel_x`, `accel_y`.
     pub fn project(&mut self, dt: f64) {
         let mut p = std::mem::take(&mut self.p);
-        self.projection(dt, &mut p, true);
+        self.projection(dt, &mut p);
         self.p = p;
     }
 
     /// A second projection after the rigid-velocity imposition, so φ is always advected by
-    /// a divergence-free field (the liquid volume stays conserved); its pressure is
-    /// discarded.
+    /// a divergence-free field (the liquid volume stays conserved); its pressure is kept
+    /// apart, its face accelerations replace `accel_x`, `accel_y` (the coupling hands the
+    /// impulse on the solids back to the bodies).
     pub fn restore_divergence_free(&mut self, dt: f64) {
         let mut p = std::mem::take(&mut self.p_correction);
-        self.projection(dt, &mut p, false);
+        self.projection(dt, &mut p);
         self.p_correction = p;
     }
 
     /// Face density: the mean of the two cells (the same ρ_f in the Poisson operator and in
     /// the correction, so hydrostatics balance exactly).
-    fn projection(&mut self, dt: f64, p: &mut [f64], keep_accel: bool) {
+    fn projection(&mut self, dt: f64, p: &mut [f64]) {
         let t0 = std::time::Instant::now();
         let g = self.grid;
         if self.has_solids {
@@ -449,9 +450,7 @@ impl Fluid {
                     * (p[g.c(i, j)] - p[g.c(i - 1, j)])
                     * inv_h;
                 self.u[g.u(i, j)] += dt * a;
-                if keep_accel {
-                    self.accel_x[g.u(i, j)] = a;
-                }
+                self.accel_x[g.u(i, j)] = a;
             }
         }
         for j in 1..g.ny {
@@ -460,9 +459,7 @@ impl Fluid {
                     * (p[g.c(i, j)] - p[g.c(i, j - 1)])
                     * inv_h;
                 self.v[g.v(i, j)] += dt * a;
-                if keep_accel {
-                    self.accel_y[g.v(i, j)] = a;
-                }
+                self.accel_y[g.v(i, j)] = a;
             }
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();

@@ -1,4 +1,6 @@
-//! Phase timing of the dam break (development aid): cargo run --release --example fluid_profile -- N T
+//! Phase timing of the dam break: cargo run --release --bin fluid_profile -- N T_END [KEY=VALUE...]
+//! (wall time, per-cell cost, CG iterations, max speed, volume drift; WHERE=1 prints where
+//! the largest speed is every 100 steps).
 use sieveflow::case;
 use sieveflow::sim::Simulation;
 use std::time::Instant;
@@ -17,11 +19,13 @@ fn main() {
     let start = Instant::now();
     let mut iters = 0usize;
     let mut max_speed: f64 = 0.0;
+    let mut front = vec![(0.0, sim.fluid.as_ref().unwrap().front_x())];
     while sim.t < t_end - 1e-12 {
         sim.step().expect("step");
         let f = sim.fluid.as_ref().unwrap();
         iters += f.pressure_iterations();
         max_speed = max_speed.max(f.max_speed());
+        front.push((sim.t, f.front_x()));
         if std::env::var("WHERE").is_ok() && sim.steps % 100 == 0 {
             let g = *f.grid();
             let (mut best, mut at) = (0.0, (0, 0));
@@ -47,6 +51,12 @@ fn main() {
     let f = sim.fluid.as_ref().unwrap();
     let (lo, hi) = f.phi_range();
     let ps = f.phase_seconds;
+    use sieveflow::validation::{martin_moyce_front_error, GATE_DELAY_T};
+    println!(
+        "front error vs Martin & Moyce: {:.4} (T delayed {GATE_DELAY_T}), {:.4} (undelayed)",
+        martin_moyce_front_error(&front, 0.3, 1.0, 9.81, GATE_DELAY_T),
+        martin_moyce_front_error(&front, 0.3, 1.0, 9.81, 0.0)
+    );
     println!(
         "phases [s]: vof {:.3} momentum {:.3} forces {:.3} pressure {:.3}",
         ps[0], ps[1], ps[2], ps[3]

@@ -1,0 +1,43 @@
+//! One fluid step of the dam break at 64² … 512² (the per-phase split, pressure solve
+//! included, comes from `cargo run --release --bin fluid_profile`). Numbers:
+//! docs/performance.md.
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sieveflow::case;
+use sieveflow::fluid::Fluid;
+use std::path::Path;
+use std::time::Duration;
+
+fn dam_break(n: usize) -> Fluid {
+    let sets = vec![format!("fluid.cells=[{n},{n}]")];
+    let c = case::load(Path::new("cases/dambreak.toml"), &sets).expect("cases/dambreak.toml");
+    let scene = c.scene;
+    let mut f = Fluid::new(scene.fluid.as_ref().unwrap(), scene.size, scene.gravity);
+    // Let the column start to fall so the interface is not a straight line.
+    for _ in 0..20 {
+        let dt = f.stable_dt().min(1e-3);
+        f.step(dt);
+    }
+    f
+}
+
+fn fluid_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fluid_step");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1));
+    for n in [64, 128, 256, 512] {
+        let mut f = dam_break(n);
+        group.throughput(Throughput::Elements((n * n) as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                let dt = f.stable_dt().min(1e-3);
+                f.step(dt)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, fluid_step);
+criterion_main!(benches);
