@@ -4,6 +4,7 @@
 
 pub mod bodies;
 pub mod case;
+pub mod dem;
 pub mod record;
 pub mod run;
 pub mod sim;

@@ -9,10 +9,16 @@
 //! x + Δt v lands on the free motion x_e exactly; its contact solver then sees v_e, as in
 //! semi-implicit Euler, and adds the contact impulses s_i. With `"rapier-joint"` the
 //! spring is rapier's `SpringJoint` and gravity/forces are rapier's own (first order).
+//!
+//! With `contact.model = "dem"` the same surface is served by the in-house Cundall–Strack
+//! DEM (`crate::dem`) instead of rapier: same free motion (gravity, fluid force, RK4 on
+//! Eq. 7), contacts by a linear spring–dashpot with a Coulomb slider, sub-stepped.
+//! `solver.spring` and `solver.rapier_substeps` apply to the rapier model only.
 
 pub mod spring;
 
-use crate::case::{Kind, Scene, Spring, SpringIntegrator};
+use crate::case::{ContactModel, Kind, Scene, Spring, SpringIntegrator};
+use crate::dem::{Contact, Dem, Partner};
 use rapier2d_f64::prelude::*;
 
 /// State of one disk, SI.
@@ -28,6 +34,7 @@ pub struct BodyState {
 
 #[derive(Debug, Clone)]
 struct Disk {
+    /// rapier body (`RigidBodyHandle::invalid()` with the DEM).
     handle: RigidBodyHandle,
     kind: Kind,
     mass: f64,
@@ -36,14 +43,25 @@ struct Disk {
     spring: Option<Spring>,
 }
 
+/// Who resolves the contacts.
+enum Engine {
+    Rapier(Box<PhysicsWorld>),
+    Dem(Box<Dem>),
+}
+
 pub struct Bodies {
-    world: PhysicsWorld,
+    engine: Engine,
     disks: Vec<Disk>,
     integrator: SpringIntegrator,
     gravity: [f64; 2],
     /// Fluid force and torque per disk (Eq. 4), held constant over the next step.
     fluid_force: Vec<[f64; 3]>,
+    /// The last step [s] (rapier's contact impulses → forces).
+    last_dt: f64,
 }
+
+/// rapier collider user data of the walls: `WALL_TAG + k`, k as in [`Partner::Wall`].
+const WALL_TAG: u128 = 1 << 64;
 
 /// Walls are thick fixed boxes outside the domain, so nothing tunnels through them.
 fn wall_colliders(size: [f64; 2], restitution: f64, friction: f64) -> Vec<Collider> {
@@ -57,9 +75,11 @@ fn wall_colliders(size: [f64; 2], restitution: f64, friction: f64) -> Vec<Collid
     ];
     boxes
         .iter()
-        .map(|&(cx, cy, hx, hy)| {
+        .enumerate()
+        .map(|(k, &(cx, cy, hx, hy))| {
             ColliderBuilder::cuboid(hx, hy)
                 .translation(Vector::new(cx, cy))
+                .user_data(WALL_TAG + k as u128)
                 .restitution(restitution)
                 .friction(friction)
                 .restitution_combine_rule(CoefficientCombineRule::Average)
@@ -71,6 +91,37 @@ fn wall_colliders(size: [f64; 2], restitution: f64, friction: f64) -> Vec<Collid
 
 impl Bodies {
     pub fn new(scene: &Scene) -> Self {
+        match scene.contact.model {
+            ContactModel::Rapier => Self::new_rapier(scene),
+            ContactModel::Dem => Self::new_dem(scene),
+        }
+    }
+
+    fn new_dem(scene: &Scene) -> Self {
+        let disks: Vec<Disk> = scene
+            .particles
+            .iter()
+            .map(|p| Disk {
+                handle: RigidBodyHandle::invalid(),
+                kind: p.kind,
+                mass: p.mass(),
+                inertia: p.inertia(),
+                anchor: p.anchor,
+                spring: p.spring,
+            })
+            .collect();
+        let n = disks.len();
+        Bodies {
+            engine: Engine::Dem(Box::new(Dem::new(scene))),
+            disks,
+            integrator: SpringIntegrator::Exact,
+            gravity: scene.gravity,
+            fluid_force: vec![[0.0; 3]; n],
+            last_dt: 0.0,
+        }
+    }
+
+    fn new_rapier(scene: &Scene) -> Self {
         let mut world = PhysicsWorld::new();
         let integrator = scene.solver.spring;
         world.gravity = match integrator {
@@ -105,6 +156,7 @@ impl Bodies {
                 .build();
             let handle = world.bodies.insert(body);
             let collider = ColliderBuilder::ball(p.radius())
+                .user_data(disks.len() as u128)
                 .density(p.density) // 2D: mass per unit depth = σ π r²
                 .restitution(e)
                 .friction(mu)
@@ -136,11 +188,12 @@ impl Bodies {
         }
         let n = disks.len();
         Bodies {
-            world,
+            engine: Engine::Rapier(Box::new(world)),
             disks,
             integrator,
             gravity: scene.gravity,
             fluid_force: vec![[0.0; 3]; n],
+            last_dt: 0.0,
         }
     }
 
@@ -164,8 +217,41 @@ impl Bodies {
         self.disks[i].anchor
     }
 
+    /// Which contact model this is.
+    pub fn model(&self) -> ContactModel {
+        match self.engine {
+            Engine::Rapier(_) => ContactModel::Rapier,
+            Engine::Dem(_) => ContactModel::Dem,
+        }
+    }
+
+    /// The DEM, when it is the contact model (tests, diagnostics).
+    pub fn dem(&self) -> Option<&Dem> {
+        match &self.engine {
+            Engine::Dem(d) => Some(d),
+            Engine::Rapier(_) => None,
+        }
+    }
+
+    /// Overwrites a disk's state (tests: impacts with a given velocity and spin).
+    pub fn set_state(&mut self, i: usize, s: BodyState) {
+        match &mut self.engine {
+            Engine::Dem(d) => d.set_state(i, s),
+            Engine::Rapier(w) => {
+                let b = &mut w.bodies[self.disks[i].handle];
+                b.set_position(Pose::new(Vector::new(s.x, s.y), s.angle), true);
+                b.set_linvel(Vector::new(s.vx, s.vy), true);
+                b.set_angvel(s.omega, true);
+            }
+        }
+    }
+
     pub fn state(&self, i: usize) -> BodyState {
-        let b = &self.world.bodies[self.disks[i].handle];
+        let world = match &self.engine {
+            Engine::Dem(d) => return d.state(i),
+            Engine::Rapier(w) => w,
+        };
+        let b = &world.bodies[self.disks[i].handle];
         let (p, v) = (b.translation(), b.linvel());
         BodyState {
             x: p.x,
@@ -186,6 +272,59 @@ impl Bodies {
         self.fluid_force[i]
     }
 
+    /// The active contacts after the last step, in the DEM's terms for either model.
+    /// rapier: overlap = −distance of the contact point, forces = impulses of the last
+    /// step / its dt (normal: the solver's impulse including restitution).
+    pub fn contacts(&self) -> Vec<Contact> {
+        let world = match &self.engine {
+            Engine::Dem(d) => return d.contacts().to_vec(),
+            Engine::Rapier(w) => w,
+        };
+        let dt = self.last_dt.max(1e-300);
+        let partner = |c: ColliderHandle| -> Option<Partner> {
+            let u = world.colliders.get(c)?.user_data;
+            Some(if u >= WALL_TAG {
+                Partner::Wall((u - WALL_TAG) as usize)
+            } else {
+                Partner::Disk(u as usize)
+            })
+        };
+        let mut out = Vec::new();
+        for pair in world.contact_pairs() {
+            let (Some(a), Some(b)) = (partner(pair.collider1), partner(pair.collider2)) else {
+                continue;
+            };
+            let Some(rigid) = pair.rigid() else {
+                continue;
+            };
+            // Make the disk (or the lower index) "i"; n then points from i to the other.
+            let (i, other, flip) = match (a, b) {
+                (Partner::Disk(i), o) => (i, o, false),
+                (o, Partner::Disk(i)) => (i, o, true),
+                _ => continue,
+            };
+            for m in rigid.solver_manifolds() {
+                let n = m.data.normal;
+                let sign = if flip { -1.0 } else { 1.0 };
+                let nrm = [sign * n.x, sign * n.y];
+                for pt in &m.points {
+                    if pt.data.impulse == 0.0 && pt.dist > 0.0 {
+                        continue;
+                    }
+                    out.push(Contact {
+                        i,
+                        other,
+                        normal: nrm,
+                        overlap: -pt.dist,
+                        normal_force: pt.data.impulse.abs() / dt,
+                        tangential_force: sign * pt.data.tangent_impulse[0] / dt,
+                    });
+                }
+            }
+        }
+        out
+    }
+
     /// Translational + rotational kinetic energy of the disks [J per unit depth].
     pub fn kinetic_energy(&self) -> f64 {
         (0..self.len())
@@ -199,12 +338,20 @@ impl Bodies {
 
     /// Advances every disk by `dt` (Eqs. 5–9).
     pub fn advance(&mut self, dt: f64) {
-        self.world.integration_parameters.dt = dt;
+        self.last_dt = dt;
+        if let Engine::Dem(d) = &mut self.engine {
+            d.advance(dt, self.gravity, &self.fluid_force);
+            return;
+        }
+        self.world_mut().integration_parameters.dt = dt;
         match self.integrator {
             SpringIntegrator::Exact => self.hand_free_motion_to_rapier(dt),
             SpringIntegrator::RapierJoint => {
+                let Engine::Rapier(world) = &mut self.engine else {
+                    unreachable!()
+                };
                 for (d, f) in self.disks.iter().zip(&self.fluid_force) {
-                    let b = &mut self.world.bodies[d.handle];
+                    let b = &mut world.bodies[d.handle];
                     b.reset_forces(false);
                     b.reset_torques(false);
                     b.add_force(Vector::new(f[0], f[1]), false);
@@ -212,14 +359,24 @@ impl Bodies {
                 }
             }
         }
-        self.world.step();
+        self.world_mut().step();
+    }
+
+    fn world_mut(&mut self) -> &mut PhysicsWorld {
+        match &mut self.engine {
+            Engine::Rapier(w) => w,
+            Engine::Dem(_) => unreachable!("rapier world requested with contact.model = dem"),
+        }
     }
 
     /// See the module comment: free motion over the step, then rapier adds the contacts.
     fn hand_free_motion_to_rapier(&mut self, dt: f64) {
         let g = self.gravity;
+        let Engine::Rapier(world) = &mut self.engine else {
+            unreachable!()
+        };
         for (d, f) in self.disks.iter().zip(&self.fluid_force) {
-            let b = &mut self.world.bodies[d.handle];
+            let b = &mut world.bodies[d.handle];
             let (p, v) = (b.translation(), b.linvel());
             let a_ext = [g[0] + f[0] / d.mass, g[1] + f[1] / d.mass];
             let (x_end, v_end) = match (d.anchor, &d.spring) {

@@ -114,6 +114,24 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
     if let Some(k) = file.contact.stiffness {
         positive("contact.stiffness", k)?;
     }
+    positive("contact.stiffness_ratio", file.contact.stiffness_ratio)?;
+    let eps = file.contact.max_overlap;
+    if !(eps.is_finite() && eps > 0.0 && eps <= 0.5) {
+        return Err(CaseError::invalid(
+            "contact.max_overlap",
+            format!("must lie in (0, 0.5] (a fraction of the diameter; got {eps})"),
+        ));
+    }
+    if let Some(v) = file.contact.impact_speed {
+        positive("contact.impact_speed", v)?;
+    }
+    let n = file.contact.steps_per_contact;
+    if !(n.is_finite() && (10.0..=10_000.0).contains(&n)) {
+        return Err(CaseError::invalid(
+            "contact.steps_per_contact",
+            format!("must lie in [10, 10000] (t_c / h of the DEM; got {n})"),
+        ));
+    }
     if !(1..=64).contains(&file.solver.rapier_substeps) {
         return Err(CaseError::invalid(
             "solver.rapier_substeps",

@@ -111,9 +111,30 @@ pub struct ContactSpec {
     pub friction: f64,
     #[serde(default)]
     pub model: ContactModel,
-    /// DEM normal stiffness k_n [N/m per unit depth]; default derived from the particles.
+    /// DEM normal stiffness k_n [N/m per unit depth]; default derived from the particles
+    /// (`crate::dem::DemParams::from_scene`: the overlap under an impact at `impact_speed`
+    /// stays below `max_overlap` diameters).
     #[serde(default)]
     pub stiffness: Option<f64>,
+    /// DEM tangential/normal stiffness ratio k_t/k_n (1/3: equal normal and tangential
+    /// periods for a solid disk).
+    #[serde(default = "default_stiffness_ratio")]
+    pub stiffness_ratio: f64,
+    /// DEM: largest overlap, as a fraction of the diameter, under the reference impact
+    /// (used only to derive the default `stiffness`).
+    #[serde(default = "default_max_overlap")]
+    pub max_overlap: f64,
+    /// DEM: reference impact speed [m/s] for the default `stiffness`; default from the
+    /// case (free fall over the box, initial velocities, spring release speeds).
+    #[serde(default)]
+    pub impact_speed: Option<f64>,
+    /// DEM: sub-steps per contact duration, t_c / h (stable from about 10; 50 default).
+    #[serde(default = "default_steps_per_contact")]
+    pub steps_per_contact: f64,
+    /// DEM: clip the normal force at zero (no attraction at the end of a contact).
+    /// Off by default, so that the measured restitution equals `restitution`.
+    #[serde(default)]
+    pub no_tension: bool,
 }
 
 fn default_restitution() -> f64 {
@@ -121,6 +142,15 @@ fn default_restitution() -> f64 {
 }
 fn default_friction() -> f64 {
     0.3
+}
+fn default_stiffness_ratio() -> f64 {
+    1.0 / 3.0
+}
+fn default_max_overlap() -> f64 {
+    0.01
+}
+fn default_steps_per_contact() -> f64 {
+    50.0
 }
 
 impl Default for ContactSpec {
@@ -130,6 +160,11 @@ impl Default for ContactSpec {
             friction: default_friction(),
             model: ContactModel::Rapier,
             stiffness: None,
+            stiffness_ratio: default_stiffness_ratio(),
+            max_overlap: default_max_overlap(),
+            impact_speed: None,
+            steps_per_contact: default_steps_per_contact(),
+            no_tension: false,
         }
     }
 }
