@@ -221,7 +221,8 @@ struct Grid {
 
 impl Grid {
     fn new(size: [f64; 2], r_max: f64) -> Self {
-        let mut cell = 2.0 * r_max;
+        // 2.2 r_max: room for the dashpot skin (≤ 0.1 cell) of `Dem::compute_forces`.
+        let mut cell = 2.2 * r_max;
         // Keep the grid to a few million cells in a huge box of tiny disks.
         while (size[0] / cell).ceil() * (size[1] / cell).ceil() > 4.0e6 {
             cell *= 2.0;
@@ -281,6 +282,11 @@ pub struct Dem {
     spring: Vec<Option<([f64; 2], Spring)>>,
     /// Contact force and moment on each disk at the current state.
     force: Vec<[f64; 3]>,
+    /// Velocity and spin predicted at the end of the sub-step for the dashpots:
+    /// v* = v_{n+½} + ½h F_n/m (the old contact force), so the damping is not half a
+    /// step late. The tangential spring grows with the mid-step velocity v_{n+½}, which
+    /// is exactly the drift of the positions.
+    v_pred: Vec<[f64; 3]>,
     /// Tangential spring ξ of each active contact, keyed by `key(i, partner)`.
     history: HashMap<u64, f64>,
     prev_history: HashMap<u64, f64>,
@@ -312,6 +318,7 @@ impl Dem {
                 .map(|p| p.anchor.zip(p.spring))
                 .collect::<Vec<_>>(),
             force: vec![[0.0; 3]; ps.len()],
+            v_pred: vec![[0.0; 3]; ps.len()],
             history: HashMap::new(),
             prev_history: HashMap::new(),
             contacts: Vec::new(),
@@ -432,8 +439,25 @@ impl Dem {
         std::mem::swap(&mut self.history, &mut self.prev_history);
         self.history.clear();
         self.contacts.clear();
-        self.force.iter_mut().for_each(|f| *f = [0.0; 3]);
         let n = self.x.len();
+        for i in 0..n {
+            let (f, m, ii) = (self.force[i], self.mass[i], self.inertia[i]);
+            self.v_pred[i] = [
+                self.v[i][0] + 0.5 * h * f[0] / m,
+                self.v[i][1] + 0.5 * h * f[1] / m,
+                self.omega[i] + 0.5 * h * f[2] / ii,
+            ];
+        }
+        self.force.iter_mut().for_each(|f| *f = [0.0; 3]);
+        // Pairs up to `skin` apart may have their dashpot switched on or off inside this
+        // force's half-steps (see `contact`): skin = h max|v| covers |v_n| h/2.
+        let v_max = (0..n)
+            .map(|i| {
+                let v = self.v_pred[i];
+                (v[0] * v[0] + v[1] * v[1]).sqrt() + v[2].abs() * self.radius[i]
+            })
+            .fold(0.0, f64::max);
+        let skin = (h * v_max).min(0.1 * self.grid.cell);
         self.grid.build(&self.x);
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         for i in 0..n {
@@ -451,7 +475,7 @@ impl Dem {
                         let d = [self.x[j][0] - self.x[i][0], self.x[j][1] - self.x[i][1]];
                         let dist2 = d[0] * d[0] + d[1] * d[1];
                         let rsum = self.radius[i] + self.radius[j];
-                        if dist2 >= rsum * rsum || dist2 == 0.0 {
+                        if dist2 >= (rsum + skin).powi(2) || dist2 == 0.0 {
                             continue;
                         }
                         let dist = dist2.sqrt();
@@ -463,7 +487,7 @@ impl Dem {
             let (r, p) = (self.radius[i], self.x[i]);
             let gaps = [p[1], self.size[1] - p[1], p[0], self.size[0] - p[0]];
             for (k, gap) in gaps.iter().enumerate() {
-                if *gap < r {
+                if *gap < r + skin {
                     self.contact(i, Partner::Wall(k), WALL_NORMALS[k], r - gap, h);
                 }
             }
@@ -475,20 +499,28 @@ impl Dem {
         let p = self.params;
         let t = [-n[1], n[0]];
         let (ri, mi, ii) = (self.radius[i], self.mass[i], self.inertia[i]);
-        let (vj, wj, rj, inv_mj, inv_mtj) = match other {
+        let (vj, pj, rj, inv_mj, inv_mtj) = match other {
             Partner::Disk(j) => (
-                self.v[j],
-                self.omega[j],
+                [self.v[j][0], self.v[j][1], self.omega[j]],
+                self.v_pred[j],
                 self.radius[j],
                 1.0 / self.mass[j],
                 1.0 / self.mass[j] + self.radius[j].powi(2) / self.inertia[j],
             ),
-            Partner::Wall(_) => ([0.0, 0.0], 0.0, 0.0, 0.0, 0.0),
+            Partner::Wall(_) => ([0.0; 3], [0.0; 3], 0.0, 0.0, 0.0),
         };
-        let vi = self.v[i];
-        let dv = [vj[0] - vi[0], vj[1] - vi[1]];
-        let vn = dv[0] * n[0] + dv[1] * n[1];
-        let vt = dv[0] * t[0] + dv[1] * t[1] - ri * self.omega[i] - rj * wj;
+        let (vi, pi) = ([self.v[i][0], self.v[i][1], self.omega[i]], self.v_pred[i]);
+        // Normal and tangential relative velocity of the contact points, from velocity `a`
+        // of i and `b` of the partner ([vx, vy, ω]).
+        let rel = |a: [f64; 3], b: [f64; 3]| {
+            let dv = [b[0] - a[0], b[1] - a[1]];
+            (
+                dv[0] * n[0] + dv[1] * n[1],
+                dv[0] * t[0] + dv[1] * t[1] - ri * a[2] - rj * b[2],
+            )
+        };
+        let (_, vt_mid) = rel(vi, vj); // v_{n+½}: the tangential displacement rate
+        let (vn, vt) = rel(pi, pj); // v*: the dashpots
 
         // Effective masses: normal m*, tangential m_t* (1/m_t* = Σ 1/m + R²/I).
         let m_star = 1.0 / (1.0 / mi + inv_mj);
@@ -496,19 +528,39 @@ impl Dem {
         let cn = 2.0 * p.zeta * (p.kn * m_star).sqrt();
         let ct = 2.0 * p.zeta * (p.kt * mt_star).sqrt();
 
-        let mut fnorm = p.kn * overlap - cn * vn;
+        // The force acts over [t − h/2, t + h/2] (the two half kicks). The spring part
+        // k δ is continuous at δ = 0, the dashpot c δ̇ is not: weigh it by the part w of
+        // that interval during which δ(t + τ) ≈ δ − v_n τ > 0, so a contact beginning or
+        // ending inside a sub-step is damped for the time it lasts (first-order error in
+        // e otherwise, about 1 % at t_c/h = 50).
+        let w = if h > 0.0 && vn != 0.0 {
+            ((overlap / vn.abs() + 0.5 * h) / h).clamp(0.0, 1.0)
+        } else if overlap > 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        if w == 0.0 && overlap <= 0.0 {
+            return;
+        }
+        let mut fnorm = p.kn * overlap.max(0.0) - w * cn * vn;
         if p.no_tension {
             fnorm = fnorm.max(0.0);
         }
-        let key = self.key(i, other);
-        let mut xi = self.prev_history.get(&key).copied().unwrap_or(0.0) + vt * h;
-        let mut ft = p.kt * xi + ct * vt;
         let limit = p.friction * fnorm.max(0.0);
-        if ft.abs() > limit {
-            ft = limit.copysign(ft);
-            xi = ft / p.kt;
+        let key = self.key(i, other);
+        let mut ft;
+        if overlap > 0.0 {
+            let mut xi = self.prev_history.get(&key).copied().unwrap_or(0.0) + vt_mid * h;
+            ft = p.kt * xi + w * ct * vt;
+            if ft.abs() > limit {
+                ft = limit.copysign(ft);
+                xi = ft / p.kt;
+            }
+            self.history.insert(key, xi);
+        } else {
+            ft = (w * ct * vt).clamp(-limit, limit);
         }
-        self.history.insert(key, xi);
 
         let f = [-fnorm * n[0] + ft * t[0], -fnorm * n[1] + ft * t[1]];
         self.force[i][0] += f[0];
@@ -518,6 +570,9 @@ impl Dem {
             self.force[j][0] -= f[0];
             self.force[j][1] -= f[1];
             self.force[j][2] += rj * ft;
+        }
+        if overlap <= 0.0 {
+            return;
         }
         self.contacts.push(Contact {
             i,
