@@ -58,6 +58,8 @@ pub struct Bodies {
     fluid_force: Vec<[f64; 3]>,
     /// The last step [s] (rapier's contact impulses → forces).
     last_dt: f64,
+    radius: Vec<f64>,
+    size: [f64; 2],
 }
 
 /// rapier collider user data of the walls: `WALL_TAG + k`, k as in [`Partner::Wall`].
@@ -118,6 +120,8 @@ impl Bodies {
             gravity: scene.gravity,
             fluid_force: vec![[0.0; 3]; n],
             last_dt: 0.0,
+            radius: scene.particles.iter().map(|p| p.radius()).collect(),
+            size: scene.size,
         }
     }
 
@@ -194,6 +198,8 @@ impl Bodies {
             gravity: scene.gravity,
             fluid_force: vec![[0.0; 3]; n],
             last_dt: 0.0,
+            radius: scene.particles.iter().map(|p| p.radius()).collect(),
+            size: scene.size,
         }
     }
 
@@ -308,14 +314,16 @@ impl Bodies {
                 let sign = if flip { -1.0 } else { 1.0 };
                 let nrm = [sign * n.x, sign * n.y];
                 for pt in &m.points {
-                    if pt.data.impulse == 0.0 && pt.dist > 0.0 {
+                    // Only points that pushed in the last step (speculative and recycled
+                    // points stay in the manifold with a stale distance).
+                    if pt.data.impulse == 0.0 {
                         continue;
                     }
                     out.push(Contact {
                         i,
                         other,
                         normal: nrm,
-                        overlap: -pt.dist,
+                        overlap: self.overlap(i, other),
                         normal_force: pt.data.impulse.abs() / dt,
                         tangential_force: sign * pt.data.tangent_impulse[0] / dt,
                     });
@@ -323,6 +331,21 @@ impl Bodies {
             }
         }
         out
+    }
+
+    /// Geometric overlap of disk `i` with its partner [m] (< 0: a gap).
+    fn overlap(&self, i: usize, other: Partner) -> f64 {
+        let (s, r) = (self.state(i), self.radius[i]);
+        match other {
+            Partner::Disk(j) => {
+                let o = self.state(j);
+                r + self.radius[j] - ((o.x - s.x).powi(2) + (o.y - s.y).powi(2)).sqrt()
+            }
+            Partner::Wall(k) => {
+                let gap = [s.y, self.size[1] - s.y, s.x, self.size[0] - s.x][k];
+                r - gap
+            }
+        }
     }
 
     /// Translational + rotational kinetic energy of the disks [J per unit depth].

@@ -1,0 +1,491 @@
+//! The two contact models, rapier2d and the in-house Cundall–Strack DEM (`src/dem`),
+//! against each other and against theory, on the Chung & Ooi (2011) particle-level
+//! benchmarks that apply in 2D (references.md §5), plus the Section 3 oscillator, resting
+//! stacks and piles, and a small granular column collapse.
+//!
+//! Every test says what it compares, what the model difference is and why the tolerance
+//! is what it is. The numbers are tabulated in docs/validation.md ("Contact models");
+//! `cargo test --release --test dem -- --nocapture` prints them.
+
+use sieveflow::bodies::{Bodies, BodyState};
+use sieveflow::case::{load_str, ContactModel, Scene};
+use sieveflow::dem::{self, Partner};
+use std::f64::consts::PI;
+
+const MODELS: [ContactModel; 2] = [ContactModel::Rapier, ContactModel::Dem];
+
+fn name(m: ContactModel) -> &'static str {
+    match m {
+        ContactModel::Rapier => "rapier",
+        ContactModel::Dem => "dem",
+    }
+}
+
+/// One disk of a test scene: centre, velocity, diameter, density.
+#[derive(Clone, Copy)]
+struct D {
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    d: f64,
+    rho: f64,
+}
+
+fn disk(x: f64, y: f64, d: f64, rho: f64) -> D {
+    D {
+        x,
+        y,
+        vx: 0.0,
+        vy: 0.0,
+        d,
+        rho,
+    }
+}
+
+/// A scene from case-file text, so the tests go through the same path as a user.
+fn scene(
+    model: ContactModel,
+    size: [f64; 2],
+    gravity: [f64; 2],
+    e: f64,
+    mu: f64,
+    disks: &[D],
+    extra_contact: &str,
+) -> Scene {
+    let mut t = format!(
+        "[domain]\nsize = [{}, {}]\ngravity = [{}, {}]\n[time]\nend = 1.0\noutput_interval = 0.1\n\
+         [contact]\nmodel = \"{}\"\nrestitution = {e}\nfriction = {mu}\n{extra_contact}\n",
+        size[0],
+        size[1],
+        gravity[0],
+        gravity[1],
+        name(model)
+    );
+    for p in disks {
+        t += &format!(
+            "[[particles]]\nkind = \"moving\"\ncenter = [{}, {}]\nvelocity = [{}, {}]\ndiameter = {}\ndensity = {}\n",
+            p.x, p.y, p.vx, p.vy, p.d, p.rho
+        );
+    }
+    load_str("test", &t, &[]).expect("test scene").scene
+}
+
+fn run(b: &mut Bodies, dt: f64, t: f64) {
+    let n = (t / dt).round() as usize;
+    for _ in 0..n {
+        b.advance(dt);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Section 3 oscillator: the Eq. 7 spring is the same code in both models.
+// ---------------------------------------------------------------------------------------
+
+/// Max |r(t) − r_exact(t)| / r(0) over 2 s at dt = 1e-4 s (the rapier path's tolerance
+/// is 1e-4·r(0); both models use `bodies::spring`'s RK4, so both must meet it; the DEM
+/// sub-steps its RK4 much finer, so it is closer still).
+#[test]
+fn oscillator_section3_both_models() {
+    for case in ["cases/oscillator_c1.toml", "cases/oscillator_c4.toml"] {
+        for model in MODELS {
+            let set = format!("contact.model={}", name(model));
+            let c = sieveflow::case::load(std::path::Path::new(case), &[set]).unwrap();
+            let p = &c.scene.particles[0];
+            let s = p.spring.unwrap();
+            let (m, a) = (p.mass(), p.anchor.unwrap());
+            let omega = (s.stiffness / m).sqrt();
+            let zeta = s.damping / (2.0 * (s.stiffness * m).sqrt());
+            let r0 = 0.1;
+            let mut b = Bodies::new(&c.scene);
+            let dt = 1e-4;
+            let mut err: f64 = 0.0;
+            for k in 1..=20_000 {
+                b.advance(dt);
+                let st = b.state(0);
+                let r = ((st.x - a[0]).powi(2) + (st.y - a[1]).powi(2)).sqrt();
+                let exact = sieveflow::bodies::spring::damped_oscillator_exact(
+                    r0,
+                    omega,
+                    zeta,
+                    k as f64 * dt,
+                );
+                err = err.max((r - exact.abs()).abs());
+            }
+            println!(
+                "oscillator {case} {}: max error {:.2e} r(0)",
+                name(model),
+                err / r0
+            );
+            assert!(err < 1e-4 * r0, "{case} {}: {:e}", name(model), err / r0);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Normal impact (Chung & Ooi tests 1–3): rebound velocity against e.
+// ---------------------------------------------------------------------------------------
+
+/// Chung & Ooi test 3 in 2D: alumina disk R = 2.5 mm, ρ = 4000 kg/m³, v = 3.9 m/s, μ = 0.
+const R3: f64 = 0.0025;
+const RHO3: f64 = 4000.0;
+const V3: f64 = 3.9;
+
+/// What one impact did.
+#[derive(Debug, Clone, Copy)]
+struct Impact {
+    /// Separation speed / approach speed (normal).
+    rebound: f64,
+    /// Largest overlap seen at the end of a caller step [m].
+    max_overlap: f64,
+    /// Caller steps that ended with the contact active.
+    contact_steps: usize,
+}
+
+/// Normal impact of disk 0 (R3, RHO3) on the floor (`wall`) or head-on on an equal disk 1,
+/// each approaching at `v`, no gravity, μ = 0. `dt` is the caller's step.
+fn normal_impact(model: ContactModel, e: f64, v: f64, dt: f64, wall: bool, extra: &str) -> Impact {
+    let d = 2.0 * R3;
+    let gap = 0.2 * d;
+    let disks = if wall {
+        vec![D {
+            vy: -v,
+            ..disk(0.025, R3 + gap, d, RHO3)
+        }]
+    } else {
+        vec![
+            D {
+                vx: v,
+                ..disk(0.05 - R3 - 0.5 * gap, 0.025, d, RHO3)
+            },
+            D {
+                vx: -v,
+                ..disk(0.05 + R3 + 0.5 * gap, 0.025, d, RHO3)
+            },
+        ]
+    };
+    let size = if wall { [0.05, 0.05] } else { [0.1, 0.05] };
+    let sc = scene(model, size, [0.0, 0.0], e, 0.0, &disks, extra);
+    let mut b = Bodies::new(&sc);
+    let approach = if wall { gap } else { gap / 2.0 };
+    // Until the pair is a diameter apart again (or the rebound is too slow to get there).
+    let t_max = approach / v + 4.0 * d / (v * e.max(0.05)) + 20.0 * dt;
+    let sep = |b: &Bodies| {
+        if wall {
+            b.state(0).y - R3
+        } else {
+            b.state(1).x - b.state(0).x - d
+        }
+    };
+    let rel = |b: &Bodies| {
+        if wall {
+            b.state(0).vy
+        } else {
+            b.state(1).vx - b.state(0).vx
+        }
+    };
+    let (mut t, mut touched, mut max_overlap, mut contact_steps) = (0.0, false, 0.0_f64, 0);
+    while t < t_max {
+        b.advance(dt);
+        t += dt;
+        let c = b.contacts();
+        if let Some(o) = c.iter().map(|c| c.overlap).reduce(f64::max) {
+            max_overlap = max_overlap.max(o);
+            contact_steps += 1;
+        }
+        // A contact may begin and end inside one caller step: look at the velocity too.
+        touched |= rel(&b) >= 0.0 || sep(&b) < 0.0 || !c.is_empty();
+        if touched && sep(&b) > d {
+            break;
+        }
+    }
+    Impact {
+        rebound: rel(&b) / if wall { v } else { 2.0 * v },
+        max_overlap,
+        contact_steps,
+    }
+}
+
+/// The linear spring–dashpot contact solved finely, for the cases without a closed form:
+/// m δ̈ = −F(δ, δ̇) + m g_n with F = k δ + c δ̇ (clipped at 0 when `no_tension`),
+/// δ(0) = 0, δ̇(0) = v. In units ω₀ = √(k/m) = 1, v = 1: ζ, γ = g_n/(ω₀ v). RK4 at
+/// t_c/20000; returns (rebound speed / v, contact duration·ω₀).
+fn linear_contact_reference(zeta: f64, gamma: f64, no_tension: bool) -> (f64, f64) {
+    let f = |d: f64, u: f64| {
+        let force = d + 2.0 * zeta * u;
+        gamma - if no_tension { force.max(0.0) } else { force }
+    };
+    let h = PI / 20_000.0;
+    let (mut d, mut u, mut t) = (0.0_f64, 1.0_f64, 0.0);
+    loop {
+        let (k1d, k1u) = (u, f(d, u));
+        let (k2d, k2u) = (u + 0.5 * h * k1u, f(d + 0.5 * h * k1d, u + 0.5 * h * k1u));
+        let (k3d, k3u) = (u + 0.5 * h * k2u, f(d + 0.5 * h * k2d, u + 0.5 * h * k2u));
+        let (k4d, k4u) = (u + h * k3u, f(d + h * k3d, u + h * k3u));
+        let (dn, un) = (
+            d + h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d),
+            u + h / 6.0 * (k1u + 2.0 * k2u + 2.0 * k3u + k4u),
+        );
+        if dn <= 0.0 && t > h {
+            // Linear interpolation of the crossing; after it the motion is free.
+            let s = d / (d - dn);
+            return (-(u + s * (un - u)), t + s * h);
+        }
+        (d, u, t) = (dn, un, t + h);
+        assert!(t < 1e3, "the reference contact does not end (resting)");
+    }
+}
+
+fn no_tension_reference(zeta: f64) -> (f64, f64) {
+    linear_contact_reference(zeta, 0.0, true)
+}
+
+#[test]
+fn normal_impact_rebound_against_restitution() {
+    let es = [0.2, 0.4, 0.6, 0.8, 1.0];
+    println!("normal impact, v = {V3} m/s (Chung & Ooi test 3 in 2D): rebound ratio / e − 1");
+    for wall in [true, false] {
+        for (model, dt, extra, label) in [
+            (ContactModel::Rapier, 1e-3, "", "rapier dt=1e-3"),
+            (ContactModel::Rapier, 1e-4, "", "rapier dt=1e-4"),
+            (ContactModel::Dem, 1e-3, "", "dem"),
+            (
+                ContactModel::Dem,
+                1e-3,
+                "no_tension = true",
+                "dem no_tension",
+            ),
+        ] {
+            let mut line = format!("{:6} {label:16}", if wall { "wall" } else { "disks" });
+            for e in es {
+                let r = normal_impact(model, e, V3, dt, wall, extra).rebound;
+                let expected = if extra.is_empty() || e == 1.0 {
+                    e
+                } else {
+                    no_tension_reference(dem::zeta_from_restitution(e)).0
+                };
+                let err = r / expected - 1.0;
+                line += &format!(" e={e}: {err:+.1e}");
+                assert!(
+                    err.abs() < 0.01,
+                    "{label} e = {e}: rebound {r}, expected {expected}"
+                );
+            }
+            println!("{line}");
+        }
+    }
+    for e in [0.2, 0.5, 0.8] {
+        let (r, tc) = no_tension_reference(dem::zeta_from_restitution(e));
+        let t_lin = PI / (1.0 - dem::zeta_from_restitution(e).powi(2)).sqrt();
+        println!(
+            "no_tension: e = {e} gives {r:.4}, t_c = {:.4} of the linear t_c",
+            tc / t_lin
+        );
+    }
+}
+
+/// DEM only: contact duration and largest overlap against the linear spring–dashpot's
+/// closed forms, t_c = π/(ω₀√(1−ζ²)) and δ_max (dem::max_overlap), wall (m* = m) and two
+/// equal disks (m* = m/2), several e, at the default stiffness and sub-step. Measured by
+/// stepping one sub-step at a time; onset and end interpolated linearly between
+/// sub-steps, the peak by a parabola through the three largest samples. Tolerance 1 %
+/// (the time discretization gives ≈ 0.1–0.3 %). Also checks the default-stiffness rule:
+/// δ_max ≤ max_overlap·d at the reference speed.
+#[test]
+fn dem_contact_duration_and_max_overlap() {
+    let d = 2.0 * R3;
+    println!("DEM contact duration and max overlap, v = {V3} m/s:");
+    for wall in [true, false] {
+        for e in [0.2, 0.5, 0.8, 1.0] {
+            let gap = 0.05 * d;
+            let disks = if wall {
+                vec![D {
+                    vy: -V3,
+                    ..disk(0.025, R3 + gap, d, RHO3)
+                }]
+            } else {
+                vec![
+                    D {
+                        vx: V3,
+                        ..disk(0.05 - R3 - 0.5 * gap, 0.025, d, RHO3)
+                    },
+                    D {
+                        vx: -V3,
+                        ..disk(0.05 + R3 + 0.5 * gap, 0.025, d, RHO3)
+                    },
+                ]
+            };
+            let size = if wall { [0.05, 0.05] } else { [0.1, 0.05] };
+            let sc = scene(ContactModel::Dem, size, [0.0, 0.0], e, 0.0, &disks, "");
+            let mut dm = dem::Dem::new(&sc);
+            let p = *dm.params();
+            let h = p.h_max;
+            let m = sc.particles[0].mass();
+            let (m_star, v0) = if wall { (m, V3) } else { (0.5 * m, 2.0 * V3) };
+            let delta = |dm: &dem::Dem| {
+                if wall {
+                    R3 - dm.state(0).y
+                } else {
+                    d - (dm.state(1).x - dm.state(0).x)
+                }
+            };
+            let ext = vec![[0.0; 3]; sc.particles.len()];
+            let mut samples = vec![(0.0, delta(&dm))];
+            let mut t = 0.0;
+            while samples.len() < 100_000 {
+                dm.advance(h, [0.0, 0.0], &ext);
+                t += h;
+                samples.push((t, delta(&dm)));
+                if samples.last().unwrap().1 < 0.0 && t > 3.0 * gap / V3 {
+                    break;
+                }
+            }
+            let cross = |k: usize| {
+                let ((t0, d0), (t1, d1)) = (samples[k - 1], samples[k]);
+                t0 + d0 / (d0 - d1) * (t1 - t0)
+            };
+            let on = (1..samples.len()).find(|&k| samples[k].1 > 0.0).unwrap();
+            let off = (on..samples.len()).find(|&k| samples[k].1 <= 0.0).unwrap();
+            let tc = cross(off) - cross(on);
+            let k = (on..off)
+                .max_by(|&a, &b| samples[a].1.total_cmp(&samples[b].1))
+                .unwrap();
+            let (y0, y1, y2) = (samples[k - 1].1, samples[k].1, samples[k + 1].1);
+            let peak = y1 + 0.125 * (y0 - y2).powi(2) / (2.0 * y1 - y0 - y2);
+            let tc_th = dem::contact_duration(p.kn, m_star, p.zeta);
+            let dmax_th = dem::max_overlap(p.kn, m_star, p.zeta, v0);
+            let (etc, edm) = (tc / tc_th - 1.0, peak / dmax_th - 1.0);
+            println!(
+                "  {} e={e}: t_c = {:.3} us ({:+.1e}), t_c/h = {:.0}, delta_max = {:.3} um = {:.4} d ({:+.1e})",
+                if wall { "wall " } else { "disks" },
+                tc * 1e6,
+                etc,
+                tc / h,
+                peak * 1e6,
+                peak / d,
+                edm
+            );
+            assert!(
+                etc.abs() < 0.01 && edm.abs() < 0.01,
+                "t_c {etc:e}, delta_max {edm:e}"
+            );
+            // The default stiffness keeps the wall impact at the reference speed ≤ 1 % d.
+            if wall {
+                assert!(peak <= 0.0101 * d, "overlap {} d", peak / d);
+            }
+        }
+    }
+}
+
+/// A disk of R3 dropped on the floor under gravity from rest, so that it hits at `v`.
+/// Returns the rebound ratios of the first two bounces, √(H_k/H_(k−1)), from the flight
+/// heights H = (y − R) + v_y²/2g (constant in flight, so any step end in flight gives
+/// it; no need to catch the apex), the largest overlap at a step end and the number of
+/// step ends in contact during the first impact.
+fn drop_on_floor(model: ContactModel, e: f64, v: f64, dt: f64) -> ([f64; 2], f64, usize) {
+    let g = 9.81;
+    let d = 2.0 * R3;
+    let gap = v * v / (2.0 * g);
+    let sc = scene(
+        model,
+        [0.05, 0.12],
+        [0.0, -g],
+        e,
+        0.3,
+        &[disk(0.025, R3 + gap, d, RHO3)],
+        "",
+    );
+    let mut b = Bodies::new(&sc);
+    let mut heights = vec![gap];
+    let (mut max_overlap, mut steps) = (0.0_f64, 0);
+    let (mut touched, mut last_vy) = (false, 0.0);
+    let t_end = (2.0 * v / g) * (1.0 + 2.0 * e + 2.0 * e * e) + 20.0 * dt + 2e-3;
+    let mut t = 0.0;
+    while t < t_end && heights.len() < 3 {
+        b.advance(dt);
+        t += dt;
+        let s = b.state(0);
+        let c = b.contacts();
+        if let Some(o) = c.iter().map(|c| c.overlap).reduce(f64::max) {
+            if heights.len() == 1 {
+                max_overlap = max_overlap.max(o);
+                steps += 1;
+            }
+            touched = true;
+        } else if s.y > R3 {
+            // In flight: a new flight phase after a contact or a reversal of v_y.
+            if touched || (last_vy <= 0.0 && s.vy > 0.0) {
+                heights.push((s.y - R3) + s.vy * s.vy / (2.0 * g));
+                touched = false;
+            }
+        }
+        last_vy = s.vy;
+    }
+    let ratio = |k: usize| heights.get(k).map_or(0.0, |h| (h / heights[k - 1]).sqrt());
+    ([ratio(1), ratio(2)], max_overlap, steps)
+}
+
+/// Restitution at low impact speed under gravity: a 5 mm disk dropped on the floor,
+/// e = 0.5, impact speeds 3 mm/s … 1 m/s; first and second bounce.
+///
+/// Theory: for the DEM the linear spring–dashpot with gravity acting during the contact,
+/// solved finely (`linear_contact_reference`, γ = g/(ω₀ v)): gravity lowers the rebound
+/// when the static overlap mg/k is not small against v/ω₀. Tolerance 1 %.
+///
+/// rapier applies restitution once per step, to contacts that carried no impulse in the
+/// previous step, and gravity acts on the whole step in which the bounce happens: its
+/// error is of order g dt/(e v), and a bounce whose rebound speed e v is below g dt is
+/// lost (the disk cannot leave within a step). Asserted: |ratio/e − 1| ≤ max(1 %,
+/// 2 g dt/(e v)) whenever e v > g dt.
+#[test]
+fn restitution_at_low_speed() {
+    let (e, g) = (0.5, 9.81);
+    println!("drop on the floor under gravity, e = {e}: bounce 1, bounce 2 ratios, max overlap/d at step ends, step ends in contact");
+    for v in [0.003, 0.01, 0.03, 0.1, 0.3, 1.0] {
+        let mut line = format!("  v = {v:5} m/s:");
+        // The DEM's physics does not depend on the caller's step: sample it at 1e-5 s.
+        for (model, dt) in [
+            (ContactModel::Rapier, 1e-3),
+            (ContactModel::Rapier, 1e-4),
+            (ContactModel::Dem, 1e-5),
+        ] {
+            let ([r1, r2], ov, n) = drop_on_floor(model, e, v, dt);
+            let expected = match model {
+                ContactModel::Rapier => e,
+                ContactModel::Dem => {
+                    let sc = scene(
+                        model,
+                        [0.05, 0.12],
+                        [0.0, -g],
+                        e,
+                        0.3,
+                        &[disk(0.025, 0.06, 2.0 * R3, RHO3)],
+                        "",
+                    );
+                    let p = dem::DemParams::from_scene(&sc);
+                    let w0 = (p.kn / sc.particles[0].mass()).sqrt();
+                    let e1 = linear_contact_reference(p.zeta, g / (w0 * v), false).0;
+                    let e2 = linear_contact_reference(p.zeta, g / (w0 * v * e1), false).0;
+                    line += &format!(" (theory {e1:.3} {e2:.3})");
+                    assert!((r1 / e1 - 1.0).abs() < 0.01 && (r2 / e2 - 1.0).abs() < 0.01);
+                    e1
+                }
+            };
+            line += &format!(
+                " | {} dt={dt:.0e}: {:.3} {:.3} {:.1e} {n}",
+                name(model),
+                r1,
+                r2,
+                ov / (2.0 * R3)
+            );
+            if model == ContactModel::Rapier && e * v > g * dt {
+                let tol = (2.0 * g * dt / (e * v)).max(0.01);
+                assert!(
+                    (r1 / expected - 1.0).abs() <= tol,
+                    "rapier dt {dt} v {v}: {r1}"
+                );
+            }
+        }
+        println!("{line}");
+    }
+}
