@@ -489,3 +489,116 @@ fn restitution_at_low_speed() {
         println!("{line}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Oblique impact with friction (Chung & Ooi test 4 in 2D).
+// ---------------------------------------------------------------------------------------
+
+/// 2D theory of a solid disk (I = ½mR², ω₀ = 0) hitting a wall at speed V, incidence
+/// angle θ from the normal: V_n = V cos θ, V_t = V sin θ, normal impulse P_n = (1+e) m V_n.
+/// The contact-point slip u = v_t + ωR changes by 3 ΔP_t/m (1/m + R²/I = 3/m).
+///  * gross sliding (u never reaches 0: tan θ ≥ 3μ(1+e)): P_t = −μ P_n, so
+///    v_t'/V_t = 1 − μ(1+e)/tan θ,  ω'R/V_t = −2μ(1+e)/tan θ  (both models);
+///  * rigid sticking (rapier: u stops at 0, rolling): v_t'/V_t = 2/3, ω'R/V_t = −2/3;
+///  * elastic sticking (DEM with k_t/k_n = 1/3 and the same ζ: the tangential spring
+///    has the normal period, F_t/F_n = tan θ/3 throughout, so no slip while
+///    tan θ ≤ 3μ, and u reverses to −e u₀): v_t'/V_t = (2 − e)/3, ω'R/V_t = −2(1+e)/3.
+///  Between 3μ and 3μ(1+e) the DEM slips and sticks in turn (no closed form).
+/// rapier (measured, and as its solver is built): friction is solved in the sub-steps,
+/// before the end-of-step restitution pass adds e m V_n to the normal impulse, so its
+/// Coulomb bound is μ m V_n, not μ(1+e) m V_n: it slides for tan θ ≥ 3μ with
+/// v_t'/V_t = 1 − μ/tan θ, ω'R/V_t = −2μ/tan θ, and rolls (rigid stick) below.
+/// Returns (v_t'/V_t, ω'R/V_t) for the regime the model is in, None in between.
+fn oblique_theory(model: ContactModel, e: f64, mu: f64, theta: f64) -> Option<(f64, f64)> {
+    let t = theta.tan();
+    // Tangential impulse bound in units of μ m V_n.
+    let f = match model {
+        ContactModel::Rapier => 1.0,
+        ContactModel::Dem => 1.0 + e,
+    };
+    if t >= 3.0 * mu * f {
+        return Some((1.0 - mu * f / t, -2.0 * mu * f / t));
+    }
+    match model {
+        ContactModel::Rapier => Some((2.0 / 3.0, -2.0 / 3.0)),
+        ContactModel::Dem if t <= 3.0 * mu => Some(((2.0 - e) / 3.0, -2.0 * (1.0 + e) / 3.0)),
+        ContactModel::Dem => None,
+    }
+}
+
+/// The rigid-body Coulomb theory (friction bound μ(1+e) m V_n, rigid stick): what
+/// rapier would give if its friction saw the restitution impulse.
+fn oblique_rigid_theory(e: f64, mu: f64, theta: f64) -> (f64, f64) {
+    let t = theta.tan();
+    if t >= 3.0 * mu * (1.0 + e) {
+        (1.0 - mu * (1.0 + e) / t, -2.0 * mu * (1.0 + e) / t)
+    } else {
+        (2.0 / 3.0, -2.0 / 3.0)
+    }
+}
+
+/// Oblique impact on the floor; returns (v_t'/V_t, ω'R/V_t, v_n'/V_n).
+fn oblique_impact(model: ContactModel, e: f64, mu: f64, theta: f64, dt: f64) -> [f64; 3] {
+    let d = 2.0 * R3;
+    let (vt, vn) = (V3 * theta.sin(), V3 * theta.cos());
+    let gap = 0.2 * d;
+    let p = D {
+        vx: vt,
+        vy: -vn,
+        ..disk(0.02, R3 + gap, d, RHO3)
+    };
+    let sc = scene(model, [0.2, 0.05], [0.0, 0.0], e, mu, &[p], "");
+    let mut b = Bodies::new(&sc);
+    let mut t = 0.0;
+    let mut touched = false;
+    while t < gap / vn + 2.0 * d / vn + 20.0 * dt {
+        b.advance(dt);
+        t += dt;
+        touched |= b.state(0).vy > 0.0;
+        if touched && b.contacts().is_empty() && b.state(0).y > R3 + 0.5 * d {
+            break;
+        }
+    }
+    let s = b.state(0);
+    [s.vx / vt, s.omega * R3 / vt, s.vy / vn]
+}
+
+/// Chung & Ooi test 4 in 2D: |v| = 3.9 m/s at 5°…80° from the normal, e = 0.98,
+/// μ = 0.092 (alumina disk). Regime boundaries: tan θ = 3μ = 0.276 (15.4°) and
+/// 3μ(1+e) = 0.546 (28.6°). Tolerances: 2 % of V_t on v_t' and ω'R in the regimes with a
+/// closed form, for both models, each against its own law (`oblique_theory`): the DEM's
+/// elastic stick against rapier's rigid stick is the tangential compliance; rapier's
+/// sliding friction short by the factor 1/(1+e) is its solver's order (friction before
+/// restitution). rapier's departure from the rigid-body Coulomb theory is printed.
+#[test]
+fn oblique_impact_with_friction() {
+    let (e, mu) = (0.98, 0.092);
+    println!("oblique impact, V = {V3} m/s, e = {e}, mu = {mu}: v_t'/V_t, w'R/V_t, rebound angle [deg], e_t = -u'/u0 (theory)");
+    for deg in [
+        5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0,
+    ] {
+        let theta = f64::to_radians(deg);
+        let mut line = format!("  {deg:4}:");
+        for (model, dt) in [(ContactModel::Rapier, 1e-4), (ContactModel::Dem, 1e-3)] {
+            let [vt, w, vn] = oblique_impact(model, e, mu, theta, dt);
+            let angle = (vt * theta.sin()).atan2(vn * theta.cos()).to_degrees();
+            let et = -(vt + w); // u = v_t + ωR, in units of u₀ = V_t
+            let th = oblique_theory(model, e, mu, theta);
+            line += &format!(" | {} {vt:.3} {w:+.3} {angle:5.1} {et:+.3}", name(model));
+            if model == ContactModel::Rapier {
+                let (rvt, rw) = oblique_rigid_theory(e, mu, theta);
+                line += &format!(" [Coulomb {rvt:.3} {rw:+.3}]");
+            }
+            if let Some((tvt, tw)) = th {
+                line += &format!(" ({tvt:.3} {tw:+.3})");
+                assert!(
+                    (vt - tvt).abs() < 0.02 && (w - tw).abs() < 0.02,
+                    "{} at {deg}°: ({vt}, {w}) against ({tvt}, {tw})",
+                    name(model)
+                );
+            }
+            assert!((vn - e).abs() < 0.01, "{} normal rebound {vn}", name(model));
+        }
+        println!("{line}");
+    }
+}
