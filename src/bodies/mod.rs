@@ -144,6 +144,11 @@ impl Bodies {
         // Its per-substep speed cap is normalized × length_unit: lift it to 1000 m/s.
         ip.normalized_max_linear_velocity = 1000.0 / length_unit;
         ip.num_solver_iterations = scene.solver.rapier_substeps;
+        // Its contacts are soft constraints, a spring k = m_eff (2π f)² (docs/validation.md,
+        // "Contact models"): the static overlap under a load F is F/(m_eff (2π f)²).
+        if let Some(f) = scene.solver.rapier_contact_frequency {
+            ip.contact_softness.natural_frequency = f;
+        }
 
         let (e, mu) = (scene.contact.restitution, scene.contact.friction);
         for c in wall_colliders(scene.size, e, mu) {
@@ -311,8 +316,7 @@ impl Bodies {
             };
             for m in rigid.solver_manifolds() {
                 let n = m.data.normal;
-                let sign = if flip { -1.0 } else { 1.0 };
-                let nrm = [sign * n.x, sign * n.y];
+                let nrm = if flip { [-n.x, -n.y] } else { [n.x, n.y] };
                 for pt in &m.points {
                     // Only points that pushed in the last step (speculative and recycled
                     // points stay in the manifold with a stale distance).
@@ -325,7 +329,9 @@ impl Bodies {
                         normal: nrm,
                         overlap: self.overlap(i, other),
                         normal_force: pt.data.impulse.abs() / dt,
-                        tangential_force: sign * pt.data.tangent_impulse[0] / dt,
+                        // Sign found by statics (tests/dem.rs, piles): the force on i along
+                        // t = (−n_y, n_x) is −λ_t/dt whichever collider i is.
+                        tangential_force: -pt.data.tangent_impulse[0] / dt,
                     });
                 }
             }

@@ -141,6 +141,9 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
             ),
         ));
     }
+    if let Some(f) = file.solver.rapier_contact_frequency {
+        positive("solver.rapier_contact_frequency", f)?;
+    }
     for (table, defaults) in [("trapping", &file.trapping), ("moving", &file.moving)] {
         check_defaults(table, defaults)?;
     }

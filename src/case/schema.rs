@@ -190,6 +190,11 @@ pub struct SolverSpec {
     /// rapier's `num_solver_iterations` (TGS substeps per step).
     #[serde(default = "default_rapier_substeps")]
     pub rapier_substeps: usize,
+    /// rapier's contact natural frequency [Hz] between two disks (`contact_softness`;
+    /// rapier's default 30 Hz when absent). Static overlap under a load F is
+    /// F/(m_eff (2π f)²): 0.55 mm per disk weight at 30 Hz, whatever the disk size.
+    #[serde(default)]
+    pub rapier_contact_frequency: Option<f64>,
 }
 
 fn default_rapier_substeps() -> usize {
@@ -201,6 +206,7 @@ impl Default for SolverSpec {
         SolverSpec {
             spring: SpringIntegrator::Exact,
             rapier_substeps: default_rapier_substeps(),
+            rapier_contact_frequency: None,
         }
     }
 }
