@@ -733,8 +733,10 @@ fn stack_at_rest() {
 ///    moment balance of a bottom disk give N = m g/2 for any φ, T = N tan(φ/2) on each
 ///    top contact, and on the floor F = 3/2 m g with friction T. Tolerance 2 % of m g,
 ///    with φ as measured.
-///  * a 4-3-2-1 triangle (10 disks): the floor carries the total weight (1 %), and the
-///    top disk's contact forces balance its weight (1 %).
+///  * a 4-3-2-1 triangle (10 disks) between side walls 4 d apart (without them a
+///    triangle of disks with no rolling resistance spreads by rolling, in both models):
+///    the walls carry the total weight (1 %; the side walls' friction part of it), and
+///    the top disk's contact forces balance its weight (1 %).
 /// No creep: no disk moves more than 1e-3 d between 1 s and 2 s — asserted for the DEM,
 /// and for rapier with its own gravity (`solver.spring = "rapier-joint"`) on the
 /// three-disk pile (the 10-disk one is still settling into its 30 Hz, ζ = 10 soft
@@ -749,12 +751,17 @@ fn piles_at_rest() {
     let (d, rho, g, mu) = (0.01, 2500.0, 9.81, 0.5);
     let r = 0.5 * d;
     for rows in [2usize, 4] {
+        let width = if rows == 2 {
+            0.1
+        } else {
+            4.0 * d * (1.0 + 1e-5)
+        };
         let mut disks = Vec::new();
         for row in 0..rows {
             let count = rows - row;
             let y = r * (1.0 + 1e-6) + row as f64 * 3f64.sqrt() * r * (1.0 + 1e-7);
             for c in 0..count {
-                let x = 0.05 + (c as f64 - 0.5 * (count - 1) as f64) * d * (1.0 + 1e-7);
+                let x = 0.5 * width + (c as f64 - 0.5 * (count - 1) as f64) * d * (1.0 + 1e-7);
                 disks.push(disk(x, y, d, rho));
             }
         }
@@ -771,7 +778,7 @@ fn piles_at_rest() {
                 ),
                 _ => (String::new(), name(model).to_string()),
             };
-            let sc = scene(model, [0.1, 0.1], [0.0, -g], 0.5, mu, &disks, &extra);
+            let sc = scene(model, [width, 0.1], [0.0, -g], 0.5, mu, &disks, &extra);
             let mg = sc.particles[0].mass() * g;
             let mut b = Bodies::new(&sc);
             run(&mut b, 1e-3, 1.0);
@@ -781,14 +788,21 @@ fn piles_at_rest() {
             let cs = b.contacts();
             let floor: Vec<_> = cs.iter().filter(|c| c.other == Partner::Wall(0)).collect();
             let total: f64 = floor.iter().map(|c| c.normal_force).sum();
+            // All the walls together (side-wall friction carries part of the weight).
+            let walls = cs
+                .iter()
+                .filter(|c| matches!(c.other, Partner::Wall(_)))
+                .filter_map(|c| force_on(c.i, c))
+                .fold([0.0, 0.0], |a, f| [a[0] + f[0], a[1] + f[1]]);
             let on_top = cs
                 .iter()
                 .filter_map(|c| force_on(top, c))
                 .fold([0.0, 0.0], |a, f| [a[0] + f[0], a[1] + f[1]]);
             let max_ov = cs.iter().map(|c| c.overlap).fold(0.0, f64::max);
             let mut line = format!(
-                "  pile {rows} rows {label}: creep {:.1e} d, floor {:.4} of the weight, top disk net contact force ({:+.4}, {:.4}) m g, max overlap {:.1e} d",
+                "  pile {rows} rows {label}: creep {:.1e} d, walls {:.4}, floor {:.4} of the weight, top disk net contact force ({:+.4}, {:.4}) m g, max overlap {:.1e} d",
                 shift / d,
+                walls[1] / (disks.len() as f64 * mg),
                 total / (disks.len() as f64 * mg),
                 on_top[0] / mg,
                 on_top[1] / mg,
@@ -833,11 +847,123 @@ fn piles_at_rest() {
             }
             println!("{line}");
             assert!(checks.iter().all(|&ok| ok), "{label}: pile forces");
-            assert!((total / (disks.len() as f64 * mg) - 1.0).abs() < 0.01);
+            let weight = disks.len() as f64 * mg;
+            assert!(walls[0].abs() < 0.01 * weight && (walls[1] / weight - 1.0).abs() < 0.01);
             assert!(on_top[0].abs() < 0.01 * mg && (on_top[1] / mg - 1.0).abs() < 0.01);
             if model == ContactModel::Dem || (joint && rows == 2) {
                 assert!(shift < 1e-3 * d, "{label}: creep {shift}");
             }
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// A small granular column collapse.
+// ---------------------------------------------------------------------------------------
+
+/// A column of `cols` × `rows` disks (d = 1 cm ± 10 %, ρ = 2500) against the left wall,
+/// on a jittered square lattice (seeded), in a 0.5 × 0.15 m box, g = 9.81, e = 0.5,
+/// μ = 0.5.
+fn column(model: ContactModel, cols: usize, rows: usize, seed: u64, extra: &str) -> Scene {
+    let pitch = 0.0115;
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut rand = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut disks = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let d = 0.009 + 0.002 * rand();
+            let jitter = 0.5 * (pitch - d);
+            let x = 0.5 * pitch + c as f64 * pitch + jitter * (2.0 * rand() - 1.0);
+            let y = 0.5 * pitch + r as f64 * pitch + jitter * (2.0 * rand() - 1.0);
+            disks.push(disk(x, y, d, 2500.0));
+        }
+    }
+    scene(model, [0.5, 0.15], [0.0, -9.81], 0.5, 0.5, &disks, extra)
+}
+
+const BINS: usize = 50;
+
+/// Runout and the height profile (top of the highest disk in bins of 1 cm) after
+/// `t_end`. Runout: the 90th percentile of the disks' right edges — disks without rolling
+/// resistance roll away from the pile, and the farthest one says little.
+fn collapse(model: ContactModel, seed: u64, t_end: f64) -> (f64, Vec<f64>) {
+    let sc = column(model, 6, 10, seed, "");
+    let radii: Vec<f64> = sc.particles.iter().map(|p| p.radius()).collect();
+    let mut b = Bodies::new(&sc);
+    run(&mut b, 1e-3, t_end);
+    let mut edges = Vec::new();
+    let mut profile = vec![0.0_f64; BINS];
+    for (i, r) in radii.iter().enumerate() {
+        let s = b.state(i);
+        edges.push(s.x + r);
+        let k = ((s.x / 0.01) as usize).min(BINS - 1);
+        profile[k] = profile[k].max(s.y + r);
+    }
+    edges.sort_by(f64::total_cmp);
+    (edges[(0.9 * edges.len() as f64) as usize - 1], profile)
+}
+
+/// 60 disks (6 × 10, column width a = 6.9 cm, height 11.5 cm) collapse from rest; after
+/// 1 s both models have come to rest. Three seeds per model. Compared: the mean runout
+/// (rapier vs DEM within 15 % of the DEM's, and each seed within 25 %: granular
+/// collapses are chaotic, seed-to-seed spread is about 10 %) and the mean height
+/// profile (RMS difference over the bins the DEM's pile covers below 1.5 cm, 1.5 mean
+/// diameters). The models differ in restitution at low speed, friction at impact
+/// (rapier: bound μ m V_n, not μ(1+e) m V_n), rigid against elastic stick, and soft
+/// disk–disk overlap (0.55 mm per disk weight carried for rapier, ~1e-3 mm for the DEM).
+#[test]
+fn column_collapse() {
+    let seeds = [1u64, 2, 3];
+    let mut mean = Vec::new();
+    for model in MODELS {
+        let runs: Vec<_> = seeds.iter().map(|&s| collapse(model, s, 1.0)).collect();
+        let runouts: Vec<f64> = runs.iter().map(|r| r.0).collect();
+        let m_runout = runouts.iter().sum::<f64>() / runs.len() as f64;
+        let profile: Vec<f64> = (0..BINS)
+            .map(|k| runs.iter().map(|r| r.1[k]).sum::<f64>() / runs.len() as f64)
+            .collect();
+        println!(
+            "  collapse {}: runouts {:?} cm (mean {:.2} cm = {:.2} a), profile [cm] {:?}",
+            name(model),
+            runouts
+                .iter()
+                .map(|r| format!("{:.2}", r * 100.0))
+                .collect::<Vec<_>>(),
+            m_runout * 100.0,
+            m_runout / 0.069,
+            profile
+                .iter()
+                .map(|h| format!("{:.1}", h * 100.0))
+                .collect::<Vec<_>>()
+        );
+        mean.push((m_runout, runouts, profile));
+    }
+    let (rap, dem) = (&mean[0], &mean[1]);
+    let bins: Vec<usize> = (0..BINS)
+        .filter(|&k| dem.2[k] > 0.0 || rap.2[k] > 0.0)
+        .collect();
+    let rms = (bins
+        .iter()
+        .map(|&k| (rap.2[k] - dem.2[k]).powi(2))
+        .sum::<f64>()
+        / bins.len() as f64)
+        .sqrt();
+    println!(
+        "  collapse rapier vs dem: runout {:+.1} %, profile RMS difference {:.2} cm over {} bins",
+        (rap.0 / dem.0 - 1.0) * 100.0,
+        rms * 100.0,
+        bins.len()
+    );
+    assert!((rap.0 / dem.0 - 1.0).abs() < 0.15);
+    for r in rap.1.iter().chain(&dem.1) {
+        assert!((r / dem.0 - 1.0).abs() < 0.25);
+    }
+    assert!(rms < 0.015);
 }
