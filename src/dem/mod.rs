@@ -65,7 +65,6 @@
 
 use crate::bodies::{spring, BodyState};
 use crate::case::{Scene, Spring};
-use std::collections::HashMap;
 
 /// Parameters of the contact law, resolved for one scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -217,6 +216,7 @@ struct Grid {
     start: Vec<u32>,
     sorted: Vec<u32>,
     of: Vec<u32>,
+    fill: Vec<u32>,
 }
 
 impl Grid {
@@ -258,10 +258,11 @@ impl Grid {
             self.start[c + 1] += self.start[c];
         }
         self.sorted.resize(x.len(), 0);
-        let mut fill = self.start.clone();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start);
         for (i, &c) in self.of.iter().enumerate() {
-            self.sorted[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
+            self.sorted[self.fill[c as usize] as usize] = i as u32;
+            self.fill[c as usize] += 1;
         }
     }
 }
@@ -287,9 +288,11 @@ pub struct Dem {
     /// step late. The tangential spring grows with the mid-step velocity v_{n+½}, which
     /// is exactly the drift of the positions.
     v_pred: Vec<[f64; 3]>,
-    /// Tangential spring ξ of each active contact, keyed by `key(i, partner)`.
-    history: HashMap<u64, f64>,
-    prev_history: HashMap<u64, f64>,
+    /// Tangential spring ξ of each active contact, listed under disk i (the lower index
+    /// of a pair) as (partner key, ξ): a disk has a handful of contacts, so a short list
+    /// beats a hash map. Rebuilt every force evaluation from the previous one.
+    history: Vec<Vec<(u32, f64)>>,
+    prev_history: Vec<Vec<(u32, f64)>>,
     contacts: Vec<Contact>,
     grid: Grid,
     substeps: u64,
@@ -319,8 +322,8 @@ impl Dem {
                 .collect::<Vec<_>>(),
             force: vec![[0.0; 3]; ps.len()],
             v_pred: vec![[0.0; 3]; ps.len()],
-            history: HashMap::new(),
-            prev_history: HashMap::new(),
+            history: vec![Vec::new(); ps.len()],
+            prev_history: vec![Vec::new(); ps.len()],
             contacts: Vec::new(),
             grid: Grid::new(scene.size, r_max.max(1e-300)),
             substeps: 0,
@@ -424,20 +427,19 @@ impl Dem {
         }
     }
 
-    fn key(&self, i: usize, other: Partner) -> u64 {
-        let n = self.x.len() as u64 + 4;
-        let j = match other {
-            Partner::Disk(j) => j as u64,
-            Partner::Wall(k) => self.x.len() as u64 + k as u64,
-        };
-        i as u64 * n + j
+    /// Partner key in the history lists: a disk index, or n + wall.
+    fn key(&self, other: Partner) -> u32 {
+        match other {
+            Partner::Disk(j) => j as u32,
+            Partner::Wall(k) => (self.x.len() + k) as u32,
+        }
     }
 
     /// Contact forces at the current state; `h` is the time since the last evaluation
     /// (the tangential springs grow by v_t h).
     fn compute_forces(&mut self, h: f64) {
         std::mem::swap(&mut self.history, &mut self.prev_history);
-        self.history.clear();
+        self.history.iter_mut().for_each(Vec::clear);
         self.contacts.clear();
         let n = self.x.len();
         for i in 0..n {
@@ -548,16 +550,20 @@ impl Dem {
             fnorm = fnorm.max(0.0);
         }
         let limit = p.friction * fnorm.max(0.0);
-        let key = self.key(i, other);
+        let key = self.key(other);
         let mut ft;
         if overlap > 0.0 {
-            let mut xi = self.prev_history.get(&key).copied().unwrap_or(0.0) + vt_mid * h;
+            let old = self.prev_history[i]
+                .iter()
+                .find(|e| e.0 == key)
+                .map_or(0.0, |e| e.1);
+            let mut xi = old + vt_mid * h;
             ft = p.kt * xi + w * ct * vt;
             if ft.abs() > limit {
                 ft = limit.copysign(ft);
                 xi = ft / p.kt;
             }
-            self.history.insert(key, xi);
+            self.history[i].push((key, xi));
         } else {
             ft = (w * ct * vt).clamp(-limit, limit);
         }
