@@ -7,7 +7,7 @@
 //! is what it is. The numbers are tabulated in docs/validation.md ("Contact models");
 //! `cargo test --release --test dem -- --nocapture` prints them.
 
-use sieveflow::bodies::{Bodies, BodyState};
+use sieveflow::bodies::Bodies;
 use sieveflow::case::{load_str, ContactModel, Scene};
 use sieveflow::dem::{self, Partner};
 use std::f64::consts::PI;
@@ -257,8 +257,11 @@ fn normal_impact_rebound_against_restitution() {
             ),
         ] {
             let mut line = format!("{:6} {label:16}", if wall { "wall" } else { "disks" });
+            let mut seen = (0.0_f64, 0);
             for e in es {
-                let r = normal_impact(model, e, V3, dt, wall, extra).rebound;
+                let imp = normal_impact(model, e, V3, dt, wall, extra);
+                let r = imp.rebound;
+                seen = (seen.0.max(imp.max_overlap), seen.1.max(imp.contact_steps));
                 let expected = if extra.is_empty() || e == 1.0 {
                     e
                 } else {
@@ -271,7 +274,11 @@ fn normal_impact_rebound_against_restitution() {
                     "{label} e = {e}: rebound {r}, expected {expected}"
                 );
             }
-            println!("{line}");
+            println!(
+                "{line} | largest overlap at a step end {:.1e} d, step ends in contact <= {}",
+                seen.0 / (2.0 * R3),
+                seen.1
+            );
         }
     }
     for e in [0.2, 0.5, 0.8] {
