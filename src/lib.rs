@@ -4,12 +4,14 @@
 
 pub mod bodies;
 pub mod case;
+pub mod coupling;
 pub mod dem;
 pub mod fluid;
 pub mod record;
 pub mod run;
 pub mod sim;
 pub mod summary;
+pub mod validation;
 
 /// `dir/.name.tmp-<pid>` beside `path`: outputs are written there and renamed into place.
 pub fn temp_sibling(path: &std::path::Path) -> std::path::PathBuf {

@@ -37,13 +37,27 @@ pub struct Fluid {
     p: Vec<f64>,
     rho: Vec<f64>,
     rho_old: Vec<f64>,
+    /// Mixture density with the solids, ρ = Σ α_k σ_k + (1 − α) ρ_fluid (method.md, step 2).
+    rho_mix: Vec<f64>,
+    /// Solid fraction α and solid mass density Σ α_k σ_k of every cell (coupling.rs).
     solid: Vec<f64>,
+    solid_mass: Vec<f64>,
+    has_solids: bool,
+    /// Pressure acceleration −(1/ρ_f) ∂p/∂x_i on every face from the last projection, the
+    /// operator Eq. 4 integrates.
+    pub accel_x: Vec<f64>,
+    pub accel_y: Vec<f64>,
+    /// Pressure of the second (divergence-restoring) projection after the rigid-velocity
+    /// imposition; kept apart so `p` stays the pressure the forces came from.
+    p_correction: Vec<f64>,
     rhs: Vec<f64>,
     vof: vof::Vof,
     momentum: advect::Momentum,
     viscous: Option<viscous::Viscous>,
     pressure: pressure::Pressure,
     initial_volume: f64,
+    /// Wall time spent per phase [s]: VOF, momentum advection, gravity + viscosity, pressure.
+    pub phase_seconds: [f64; 4],
 }
 
 /// Area of the union of `boxes` inside the rectangle [x0, x1] × [y0, y1] (exact:
@@ -134,7 +148,13 @@ impl Fluid {
             p: vec![0.0; grid.cells()],
             rho: vec![0.0; grid.cells()],
             rho_old: vec![0.0; grid.cells()],
+            rho_mix: vec![0.0; grid.cells()],
             solid: vec![0.0; grid.cells()],
+            solid_mass: vec![0.0; grid.cells()],
+            has_solids: false,
+            accel_x: vec![0.0; grid.u_faces()],
+            accel_y: vec![0.0; grid.v_faces()],
+            p_correction: vec![0.0; grid.cells()],
             rhs: vec![0.0; grid.cells()],
             vof: vof::Vof::new(&grid),
             momentum: advect::Momentum::new(&grid),
@@ -146,6 +166,7 @@ impl Fluid {
                     .unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
             ),
             initial_volume: 0.0,
+            phase_seconds: [0.0; 4],
         };
         fluid.update_density();
         fluid.initial_volume = fluid.liquid_volume();
@@ -177,6 +198,11 @@ impl Fluid {
         self.initial_volume
     }
 
+    /// Takes the current liquid volume as the reference (after the solids are rasterized).
+    pub fn reset_initial_volume(&mut self) {
+        self.initial_volume = self.liquid_volume();
+    }
+
     /// Velocity at the centre of cell (i, j): mean of the two faces in each direction.
     pub fn cell_velocity(&self, i: usize, j: usize) -> [f64; 2] {
         let g = &self.grid;
@@ -193,9 +219,46 @@ impl Fluid {
         }
     }
 
-    /// Liquid volume Σ φ h² [m² per unit depth].
+    /// Liquid volume Σ φ (1 − α) h² [m² per unit depth] (the solids displace liquid).
     pub fn liquid_volume(&self) -> f64 {
-        self.phi.iter().sum::<f64>() * self.grid.cell_area()
+        let sum: f64 = if self.has_solids {
+            self.phi
+                .iter()
+                .zip(&self.solid)
+                .map(|(f, a)| f * (1.0 - a))
+                .sum()
+        } else {
+            self.phi.iter().sum()
+        };
+        sum * self.grid.cell_area()
+    }
+
+    /// Solid fraction and solid mass per cell, to be filled by the coupling.
+    pub fn solids_mut(&mut self) -> (&mut [f64], &mut [f64]) {
+        self.has_solids = true;
+        (&mut self.solid, &mut self.solid_mass)
+    }
+
+    /// Cell mixture density used by the projection [kg/m³].
+    pub fn mixture_density(&self) -> &[f64] {
+        if self.has_solids {
+            &self.rho_mix
+        } else {
+            &self.rho
+        }
+    }
+
+    pub fn u_faces_mut(&mut self) -> (&mut [f64], &mut [f64]) {
+        (&mut self.u, &mut self.v)
+    }
+
+    pub fn gravity(&self) -> [f64; 2] {
+        self.gravity
+    }
+
+    /// Viscous acceleration increments Δt·a of the last step (None when inviscid).
+    pub fn viscous_increments(&self) -> Option<(&[f64], &[f64])> {
+        self.viscous.as_ref().map(|v| v.increments())
     }
 
     /// Kinetic energy ½ Σ ρ_f u_f² h² over all faces [J per unit depth].
@@ -268,12 +331,20 @@ impl Fluid {
         dt
     }
 
-    /// One fluid step (see the module comment).
+    /// One fluid step without solids (see the module comment).
     pub fn step(&mut self, dt: f64) {
+        self.predict(dt);
+        self.project(dt);
+    }
+
+    /// Steps 1–3: φ advected, momentum advected, gravity and viscosity → u*.
+    pub fn predict(&mut self, dt: f64) {
         let g = self.grid;
+        let t0 = std::time::Instant::now();
         self.rho_old.copy_from_slice(&self.rho);
         self.vof.advect(&g, &mut self.phi, &self.u, &self.v, dt); // 1. Eq. 3
         self.update_density();
+        let t1 = std::time::Instant::now();
         self.momentum.advect(
             &g,
             &mut self.u,
@@ -286,12 +357,20 @@ impl Fluid {
             self.rho_gas,
             dt,
         ); // 2.
+        let t2 = std::time::Instant::now();
         self.add_gravity(dt); // 3.
         if let Some(mut visc) = self.viscous.take() {
             visc.apply(self, dt);
             self.viscous = Some(visc);
         }
-        self.project(dt); // 4.
+        let t3 = std::time::Instant::now();
+        for (acc, (a, b)) in self
+            .phase_seconds
+            .iter_mut()
+            .zip([(t0, t1), (t1, t2), (t2, t3)])
+        {
+            *acc += (b - a).as_secs_f64();
+        }
     }
 
     fn add_gravity(&mut self, dt: f64) {
@@ -308,21 +387,48 @@ impl Fluid {
         }
     }
 
+    /// Step 4, the projection (Eq. 1) with the mixture density; keeps p and the face
+    /// pressure accelerations for Eq. 4.
+    pub fn project(&mut self, dt: f64) {
+        let mut p = std::mem::take(&mut self.p);
+        self.projection(dt, &mut p, true);
+        self.p = p;
+    }
+
+    /// A second projection after the rigid-velocity imposition, so φ is always advected by
+    /// a divergence-free field (the liquid volume stays conserved); its pressure is
+    /// discarded.
+    pub fn restore_divergence_free(&mut self, dt: f64) {
+        let mut p = std::mem::take(&mut self.p_correction);
+        self.projection(dt, &mut p, false);
+        self.p_correction = p;
+    }
+
     /// Face density: the mean of the two cells (the same ρ_f in the Poisson operator and in
     /// the correction, so hydrostatics balance exactly).
-    fn project(&mut self, dt: f64) {
+    fn projection(&mut self, dt: f64, p: &mut [f64], keep_accel: bool) {
+        let t0 = std::time::Instant::now();
         let g = self.grid;
-        {
-            let (ax, ay) = self.pressure.coefficients_mut();
-            for j in 0..g.ny {
-                for i in 1..g.nx {
-                    ax[g.u(i, j)] = 2.0 / (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]);
-                }
+        if self.has_solids {
+            for c in 0..g.cells() {
+                self.rho_mix[c] = self.solid_mass[c] + (1.0 - self.solid[c]) * self.rho[c];
             }
-            for j in 1..g.ny {
-                for i in 0..g.nx {
-                    ay[g.v(i, j)] = 2.0 / (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]);
-                }
+        }
+        let rho: &[f64] = if self.has_solids {
+            &self.rho_mix
+        } else {
+            &self.rho
+        };
+        for j in 0..g.ny {
+            for i in 1..g.nx {
+                self.pressure
+                    .set_x_face(i, j, 2.0 / (rho[g.c(i - 1, j)] + rho[g.c(i, j)]));
+            }
+        }
+        for j in 1..g.ny {
+            for i in 0..g.nx {
+                self.pressure
+                    .set_y_face(i, j, 2.0 / (rho[g.c(i, j - 1)] + rho[g.c(i, j)]));
             }
         }
         self.pressure.update_hierarchy();
@@ -335,20 +441,31 @@ impl Fluid {
                 self.rhs[g.c(i, j)] = -s * div;
             }
         }
-        self.pressure.solve(&self.rhs, &mut self.p);
-        let k = dt / g.h;
+        self.pressure.solve(&self.rhs, p);
+        let inv_h = 1.0 / g.h;
         for j in 0..g.ny {
             for i in 1..g.nx {
-                let a = 2.0 / (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]);
-                self.u[g.u(i, j)] -= k * a * (self.p[g.c(i, j)] - self.p[g.c(i - 1, j)]);
+                let a = -2.0 / (rho[g.c(i - 1, j)] + rho[g.c(i, j)])
+                    * (p[g.c(i, j)] - p[g.c(i - 1, j)])
+                    * inv_h;
+                self.u[g.u(i, j)] += dt * a;
+                if keep_accel {
+                    self.accel_x[g.u(i, j)] = a;
+                }
             }
         }
         for j in 1..g.ny {
             for i in 0..g.nx {
-                let a = 2.0 / (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]);
-                self.v[g.v(i, j)] -= k * a * (self.p[g.c(i, j)] - self.p[g.c(i, j - 1)]);
+                let a = -2.0 / (rho[g.c(i, j - 1)] + rho[g.c(i, j)])
+                    * (p[g.c(i, j)] - p[g.c(i, j - 1)])
+                    * inv_h;
+                self.v[g.v(i, j)] += dt * a;
+                if keep_accel {
+                    self.accel_y[g.v(i, j)] = a;
+                }
             }
         }
+        self.phase_seconds[3] += t0.elapsed().as_secs_f64();
     }
 
     /// Largest |∇·u| h (a face-velocity scale) after the projection [m/s].

@@ -78,6 +78,11 @@ impl Viscous {
         mu * (du_dy + dv_dx)
     }
 
+    /// Δt × viscous acceleration on every u- and v-face from the last step.
+    pub fn increments(&self) -> (&[f64], &[f64]) {
+        (&self.du, &self.dv)
+    }
+
     pub fn apply(&mut self, f: &mut Fluid, dt: f64) {
         let g = f.grid;
         let (nx, ny, h) = (g.nx, g.ny, g.h);
