@@ -5,6 +5,7 @@
 pub mod bodies;
 pub mod case;
 pub mod coupling;
+pub mod dem;
 pub mod fluid;
 pub mod record;
 pub mod run;

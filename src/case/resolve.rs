@@ -128,6 +128,30 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
     if let Some(k) = file.contact.stiffness {
         positive("contact.stiffness", k)?;
     }
+    let kr = file.contact.stiffness_ratio;
+    if !(kr.is_finite() && kr > 0.0 && kr <= 1.0) {
+        return Err(CaseError::invalid(
+            "contact.stiffness_ratio",
+            format!("must lie in (0, 1] (k_t/k_n; 1/3 for equal periods of a disk; got {kr})"),
+        ));
+    }
+    let eps = file.contact.max_overlap;
+    if !(eps.is_finite() && eps > 0.0 && eps <= 0.5) {
+        return Err(CaseError::invalid(
+            "contact.max_overlap",
+            format!("must lie in (0, 0.5] (a fraction of the diameter; got {eps})"),
+        ));
+    }
+    if let Some(v) = file.contact.impact_speed {
+        positive("contact.impact_speed", v)?;
+    }
+    let n = file.contact.steps_per_contact;
+    if !(n.is_finite() && (10.0..=10_000.0).contains(&n)) {
+        return Err(CaseError::invalid(
+            "contact.steps_per_contact",
+            format!("must lie in [10, 10000] (t_c / h of the DEM; got {n})"),
+        ));
+    }
     if !(1..=64).contains(&file.solver.rapier_substeps) {
         return Err(CaseError::invalid(
             "solver.rapier_substeps",
@@ -136,6 +160,9 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
                 file.solver.rapier_substeps
             ),
         ));
+    }
+    if let Some(f) = file.solver.rapier_contact_frequency {
+        positive("solver.rapier_contact_frequency", f)?;
     }
     for (table, defaults) in [("trapping", &file.trapping), ("moving", &file.moving)] {
         check_defaults(table, defaults)?;
@@ -172,7 +199,7 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         check_fluid(fluid, size)?;
     }
 
-    Ok(Scene {
+    let scene = Scene {
         title: file.title.clone().unwrap_or_default(),
         size,
         gravity,
@@ -183,7 +210,47 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         contact: file.contact.clone(),
         fluid: file.fluid.clone(),
         solver: file.solver.clone(),
-    })
+    };
+    if scene.contact.model == ContactModel::Dem {
+        check_dem(&scene)?;
+    }
+    Ok(scene)
+}
+
+/// Most DEM sub-steps allowed per time step (`time.max_dt`).
+pub const MAX_DEM_SUBSTEPS: f64 = 1.0e6;
+
+/// The DEM's stiffness and sub-step must be finite, and the sub-steps per step bounded.
+fn check_dem(scene: &Scene) -> Result<(), CaseError> {
+    if scene.particles.is_empty() {
+        return Ok(());
+    }
+    let p = crate::dem::DemParams::from_scene(scene);
+    let key = if scene.contact.stiffness.is_some() {
+        "contact.stiffness"
+    } else {
+        "contact.impact_speed"
+    };
+    if !(p.kn.is_finite() && p.kn > 0.0 && p.h_max.is_finite() && p.h_max > 0.0) {
+        return Err(CaseError::invalid(
+            key,
+            format!(
+                "gives the DEM normal stiffness k_n = {:e} N/m and sub-step {:e} s; both must be finite and > 0",
+                p.kn, p.h_max
+            ),
+        ));
+    }
+    let n = scene.max_dt / p.h_max;
+    if n > MAX_DEM_SUBSTEPS {
+        return Err(CaseError::invalid(
+            key,
+            format!(
+                "gives k_n = {:.3e} N/m and a DEM sub-step of {:.3e} s: {n:.3e} sub-steps per time step of {} s,                  more than {MAX_DEM_SUBSTEPS:.0e}; give a smaller contact.stiffness (or impact_speed),                  fewer contact.steps_per_contact, or a smaller time.max_dt",
+                p.kn, p.h_max, scene.max_dt
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_defaults(table: &str, d: &KindDefaults) -> Result<(), CaseError> {
