@@ -31,6 +31,16 @@ struct Cli {
     /// No progress bar and no report on stdout.
     #[arg(long)]
     quiet: bool,
+    /// Also serve the run live to the Foxglove app over WebSocket, at ADDR [default:
+    /// 127.0.0.1:8765]; write `--live=ADDR` for another address (needs the `live` feature).
+    #[arg(
+        long,
+        value_name = "ADDR",
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = sieveflow::record::DEFAULT_LIVE_ADDR
+    )]
+    live: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -49,6 +59,7 @@ fn main() -> ExitCode {
         summary: cli.summary,
         sets: cli.sets,
         quiet: cli.quiet,
+        live: cli.live,
     };
     let case = match run::load(&opts) {
         Ok(c) => c,
@@ -67,7 +78,13 @@ fn main() -> ExitCode {
                     "{}: t = {:.4} s in {} steps, {:.2} s wall",
                     summary.case, summary.end_time, summary.steps, summary.wall_seconds
                 );
-                println!("recording: {}", outputs.mcap.display());
+                println!(
+                    "recording: {} ({:.1} kB; recording took {:.3} s, {:.1} % of the run)",
+                    outputs.mcap.display(),
+                    outputs.mcap_bytes as f64 / 1e3,
+                    outputs.record_seconds,
+                    100.0 * outputs.record_seconds / outputs.run_seconds.max(1e-9)
+                );
                 if let Some(s) = &outputs.summary {
                     println!("summary:   {}", s.display());
                 }

@@ -2,7 +2,7 @@
 //! Errors are values here; `main` alone turns them into messages and exit codes.
 
 use crate::case::{self, LoadedCase};
-use crate::record::Recorder;
+use crate::record::{self, Outcome, RecordOptions, Recorder};
 use crate::sim::{FrameSink, Simulation, Stop};
 use crate::summary::{Frame, Summary};
 use std::path::{Path, PathBuf};
@@ -18,6 +18,9 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Show a progress bar (the caller decides: stderr is a terminal and not quiet).
     pub progress: bool,
+    /// `--live`: also serve the recording's channels over Foxglove's WebSocket protocol at
+    /// this `host:port` (cargo feature `live`).
+    pub live: Option<String>,
 }
 
 #[derive(Debug)]
@@ -34,6 +37,12 @@ pub enum RunError {
 pub struct Outputs {
     pub mcap: PathBuf,
     pub summary: Option<PathBuf>,
+    /// Size of the recording [bytes].
+    pub mcap_bytes: u64,
+    /// Time spent recording (encoding, compression, writing) [s].
+    pub record_seconds: f64,
+    /// Wall time of the whole run, recording included [s].
+    pub run_seconds: f64,
 }
 
 /// The default recording path: `out/<case file stem>.mcap`.
@@ -79,8 +88,14 @@ impl FrameSink for Sinks<'_> {
     }
 }
 
-/// Loads and validates a case; no file is touched.
+/// Loads and validates a case (and the `--live` address); no file is touched.
 pub fn load(opts: &RunOptions) -> Result<LoadedCase, RunError> {
+    if let Some(addr) = &opts.live {
+        if !record::LIVE_AVAILABLE {
+            return Err(RunError::Input(record::LIVE_UNAVAILABLE.to_string()));
+        }
+        record::parse_addr(addr).map_err(RunError::Input)?;
+    }
     case::load(&opts.case, &opts.sets).map_err(|e| RunError::Input(e.to_string()))
 }
 
@@ -94,7 +109,15 @@ pub fn execute(
         .out
         .clone()
         .unwrap_or_else(|| default_mcap_path(&opts.case));
-    let mut recorder = Recorder::create(&mcap, &case).map_err(RunError::Output)?;
+    let run_started = Instant::now();
+    let record_options = RecordOptions {
+        live: opts.live.clone(),
+    };
+    let mut recorder =
+        Recorder::create_with(&mcap, &case, &record_options).map_err(RunError::Output)?;
+    if let Some(url) = recorder.live_url() {
+        eprintln!("live: {url} (Foxglove: Open connection, Foxglove WebSocket)");
+    }
     let started = Instant::now();
     let mut sim = Simulation::new(case.scene.clone());
     let mut collector = Collector { frames: Vec::new() };
@@ -136,7 +159,16 @@ pub fn execute(
         retention: None,
         frames: collector.frames,
     };
-    let mcap = recorder.finish().map_err(RunError::Output)?;
+    recorder
+        .set_outcome(&Outcome {
+            status: summary.status.clone(),
+            failure: summary.failure.clone(),
+            end_time: sim.t,
+            steps: sim.steps,
+        })
+        .map_err(RunError::Output)?;
+    let finished = recorder.finish().map_err(RunError::Output)?;
+    let mcap = finished.path.clone();
     if let Some(path) = &opts.summary {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)
@@ -149,6 +181,9 @@ pub fn execute(
     let outputs = Outputs {
         mcap,
         summary: opts.summary.clone(),
+        mcap_bytes: finished.bytes,
+        record_seconds: finished.busy.as_secs_f64(),
+        run_seconds: run_started.elapsed().as_secs_f64(),
     };
     match result {
         Ok(()) => Ok((summary, outputs)),

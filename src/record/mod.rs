@@ -2,27 +2,82 @@
 //! timestamps are simulation time. The file is written under a temporary name and renamed
 //! into place when it is finished, so a reader never sees a half-written recording and a
 //! rerun overwrites the old one only once the new one is complete.
+//!
+//! Channels (docs/foxglove.md lists them with their fields):
+//! - `/scene` (`foxglove.SceneUpdate`): box, disks, anchors, springs;
+//! - `/metrics` (`metrics.Metrics`, derived): scalars for the Plot panel;
+//! - `/fluid/liquid_fraction`, `/fluid/pressure`, `/fluid/velocity`, `/fluid/solid_fraction`
+//!   (`foxglove.Grid`), when the case has a fluid.
+//!
+//! Metadata records: `sieveflow.case` (the effective case TOML, its path and the program
+//! version, written first) and `sieveflow.run` (status, failure, end time, steps, frames,
+//! written when the run stops, whichever way).
+//!
+//! With `live` (cargo feature `live`), the same [`Context`] also feeds a Foxglove WebSocket
+//! server, so every message goes to the file and to connected clients alike.
 
-mod scene;
+pub mod grid;
+pub mod metrics;
+pub mod scene;
 
 use crate::case::LoadedCase;
 use crate::sim::{FrameSink, Simulation};
 use crate::summary::Frame;
-use foxglove::messages::SceneUpdate;
-use foxglove::{Context, McapWriteOptions, McapWriterHandle};
+use foxglove::messages::{Grid, SceneUpdate};
+use foxglove::{Channel, Context, McapWriteOptions, McapWriterHandle};
+use grid::FluidFields;
+use metrics::Metrics;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Chunk compression of every recording. zstd: about half the size of lz4 on the fluid grids
+/// for a negligible share of the run time (docs/performance.md, "Recording").
+pub const COMPRESSION: foxglove::McapCompression = foxglove::McapCompression::Zstd;
+/// Uncompressed chunk size [bytes].
+pub const CHUNK_SIZE: u64 = 1 << 20;
+
+/// The default address of `--live`.
+pub const DEFAULT_LIVE_ADDR: &str = "127.0.0.1:8765";
+
+#[derive(Debug, Clone, Default)]
+pub struct RecordOptions {
+    /// Also serve the channels over Foxglove's WebSocket protocol at this `host:port`
+    /// (port 0: any free port). Needs the cargo feature `live`.
+    pub live: Option<String>,
+}
+
+/// How the run ended, stored as the `sieveflow.run` metadata record.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// "completed", "failed" or "interrupted".
+    pub status: String,
+    pub failure: Option<String>,
+    pub end_time: f64,
+    pub steps: u64,
+}
 
 pub struct Recorder {
-    _context: Arc<Context>,
+    context: Arc<Context>,
     writer: Option<McapWriterHandle<BufWriter<File>>>,
-    scene: foxglove::Channel<SceneUpdate>,
+    scene: Channel<SceneUpdate>,
+    metrics: Channel<Metrics>,
+    /// LIQUID, PRESSURE, VELOCITY, SOLID (see [`grid`]); made on the first fluid frame, so a
+    /// case without fluid has no empty grid channels.
+    grids: Option<[Channel<Grid>; 4]>,
+    first_liquid_volume: Option<f64>,
     tmp_path: PathBuf,
     path: PathBuf,
+    /// Output frames recorded so far.
     pub frames: u64,
+    /// Time spent in the recorder (encoding, compressing, writing, finishing).
+    busy: Duration,
+    /// The server and the host it was bound to.
+    #[cfg(feature = "live")]
+    server: Option<(foxglove::WebSocketServerHandle, String)>,
 }
 
 /// Nanoseconds of simulation time, the log time of every message.
@@ -32,18 +87,32 @@ pub fn sim_nanos(t: f64) -> u64 {
 
 impl Recorder {
     pub fn create(path: &Path, case: &LoadedCase) -> Result<Recorder, String> {
+        Self::create_with(path, case, &RecordOptions::default())
+    }
+
+    pub fn create_with(
+        path: &Path,
+        case: &LoadedCase,
+        options: &RecordOptions,
+    ) -> Result<Recorder, String> {
+        let started = Instant::now();
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)
                 .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         }
+        let context = Context::new();
+        // The server first: if it cannot start, no file has been touched.
+        let server = match &options.live {
+            Some(addr) => Some(start_live(&context, addr)?),
+            None => None,
+        };
         let tmp_path = crate::temp_sibling(path);
         let _ = std::fs::remove_file(&tmp_path);
-        let context = Context::new();
-        let options = McapWriteOptions::new()
-            .compression(Some(foxglove::McapCompression::Zstd))
-            .chunk_size(Some(1 << 20));
+        let mcap_options = McapWriteOptions::new()
+            .compression(Some(COMPRESSION))
+            .chunk_size(Some(CHUNK_SIZE));
         let writer = context
-            .mcap_writer_with_options(options)
+            .mcap_writer_with_options(mcap_options)
             .create_new_buffered_file(&tmp_path)
             .map_err(|e| format!("cannot create {}: {e}", tmp_path.display()))?;
         let mut meta = BTreeMap::new();
@@ -57,18 +126,99 @@ impl Recorder {
             .write_metadata("sieveflow.case", meta)
             .map_err(|e| format!("cannot write MCAP metadata: {e}"))?;
         let scene = context.channel_builder("/scene").build::<SceneUpdate>();
-        Ok(Recorder {
-            _context: context,
+        let metrics = context.channel_builder(metrics::TOPIC).build::<Metrics>();
+        let mut recorder = Recorder {
+            context,
             writer: Some(writer),
             scene,
+            metrics,
+            grids: None,
+            first_liquid_volume: None,
             tmp_path,
             path: path.to_path_buf(),
             frames: 0,
-        })
+            busy: Duration::ZERO,
+            #[cfg(feature = "live")]
+            server,
+        };
+        #[cfg(not(feature = "live"))]
+        let _: Option<()> = server;
+        recorder.busy += started.elapsed();
+        Ok(recorder)
     }
 
-    /// Finishes the file (summary, footer) and moves it into place.
-    pub fn finish(mut self) -> Result<PathBuf, String> {
+    /// `ws://host:port` of the live server, when one runs (the port it actually bound).
+    pub fn live_url(&self) -> Option<String> {
+        #[cfg(feature = "live")]
+        if let Some((server, host)) = &self.server {
+            let host = match host.as_str() {
+                "0.0.0.0" | "::" => "127.0.0.1",
+                h => h,
+            };
+            let host = if host.contains(':') {
+                format!("[{host}]")
+            } else {
+                host.to_string()
+            };
+            return Some(format!("ws://{host}:{}", server.port()));
+        }
+        None
+    }
+
+    /// The recording's final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Time spent recording so far (encoding, compression, writes, finishing).
+    pub fn busy(&self) -> Duration {
+        self.busy
+    }
+
+    /// Records the fluid grids of the frame at time `t`.
+    pub fn log_fluid(&mut self, t: f64, fields: &FluidFields) {
+        let started = Instant::now();
+        let ns = sim_nanos(t);
+        let context = &self.context;
+        let channels = self.grids.get_or_insert_with(|| {
+            [grid::LIQUID, grid::PRESSURE, grid::VELOCITY, grid::SOLID]
+                .map(|c| context.channel_builder(c.topic).build::<Grid>())
+        });
+        for (channel, msg) in channels.iter().zip(grid::fluid_grids(t, fields)) {
+            channel.log_with_time(&msg, ns);
+        }
+        self.busy += started.elapsed();
+    }
+
+    /// Stores how the run ended (metadata `sieveflow.run`); call before [`Recorder::finish`].
+    pub fn set_outcome(&mut self, outcome: &Outcome) -> Result<(), String> {
+        let started = Instant::now();
+        let mut meta = BTreeMap::new();
+        meta.insert("status".to_string(), outcome.status.clone());
+        if let Some(f) = &outcome.failure {
+            meta.insert("failure".to_string(), f.clone());
+        }
+        meta.insert("end_time".to_string(), format!("{:e}", outcome.end_time));
+        meta.insert("steps".to_string(), outcome.steps.to_string());
+        meta.insert("frames".to_string(), self.frames.to_string());
+        let result = match &self.writer {
+            Some(w) => w
+                .write_metadata("sieveflow.run", meta)
+                .map_err(|e| format!("cannot write MCAP metadata: {e}")),
+            None => Ok(()),
+        };
+        self.busy += started.elapsed();
+        result
+    }
+
+    /// Finishes the file (summary, footer) and moves it into place. Stops the live server.
+    pub fn finish(mut self) -> Result<Finished, String> {
+        let started = Instant::now();
+        #[cfg(feature = "live")]
+        if let Some((server, _)) = self.server.take() {
+            // Aborts the client tasks at once; clients see the connection close.
+            drop(server.stop());
+        }
         if let Some(w) = self.writer.take() {
             w.close()
                 .map_err(|e| format!("cannot finish {}: {e}", self.tmp_path.display()))?;
@@ -80,15 +230,84 @@ impl Recorder {
                 self.path.display()
             )
         })?;
-        Ok(self.path.clone())
+        self.busy += started.elapsed();
+        let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        Ok(Finished {
+            path: self.path.clone(),
+            bytes,
+            frames: self.frames,
+            busy: self.busy,
+        })
     }
+}
+
+/// A finished recording.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    pub path: PathBuf,
+    /// File size.
+    pub bytes: u64,
+    pub frames: u64,
+    /// Total time spent recording.
+    pub busy: Duration,
+}
+
+/// The message of `--live` in a build without the `live` feature.
+pub const LIVE_UNAVAILABLE: &str = "--live: this build has no live view; rebuild with \
+     `cargo build --release --features live` (docs/foxglove.md)";
+
+#[cfg(feature = "live")]
+fn start_live(
+    context: &Arc<Context>,
+    addr: &str,
+) -> Result<(foxglove::WebSocketServerHandle, String), String> {
+    let (host, port) = parse_addr(addr)?;
+    let server = foxglove::WebSocketServer::new()
+        .name(format!("sieveflow {}", env!("CARGO_PKG_VERSION")))
+        .context(context)
+        .capabilities([foxglove::websocket::Capability::Time])
+        .bind(host.clone(), port)
+        .start_blocking()
+        .map_err(|e| format!("--live: cannot serve on {addr}: {e}"))?;
+    Ok((server, host))
+}
+
+#[cfg(not(feature = "live"))]
+fn start_live(_context: &Arc<Context>, _addr: &str) -> Result<(), String> {
+    Err(LIVE_UNAVAILABLE.to_string())
+}
+
+/// Whether this build can serve `--live`.
+pub const LIVE_AVAILABLE: bool = cfg!(feature = "live");
+
+/// `host:port` → (host, port). IPv6 hosts in brackets: `[::1]:8765`.
+pub fn parse_addr(addr: &str) -> Result<(String, u16), String> {
+    let bad = || format!("--live: expected HOST:PORT such as {DEFAULT_LIVE_ADDR}, got {addr:?}");
+    let (host, port) = addr.rsplit_once(':').ok_or_else(bad)?;
+    let port: u16 = port.parse().map_err(|_| bad())?;
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    if host.is_empty() {
+        return Err(bad());
+    }
+    Ok((host.to_string(), port))
 }
 
 impl FrameSink for Recorder {
     fn frame(&mut self, sim: &Simulation, frame: &Frame) {
+        let started = Instant::now();
         let t = sim_nanos(frame.t);
         self.scene
             .log_with_time(&scene::scene_update(sim, frame), t);
+        if self.first_liquid_volume.is_none() {
+            self.first_liquid_volume = frame.liquid_volume;
+        }
+        self.metrics
+            .log_with_time(&metrics::metrics(sim, frame, self.first_liquid_volume), t);
+        #[cfg(feature = "live")]
+        if let Some((s, _)) = &self.server {
+            s.broadcast_time(t);
+        }
         self.frames += 1;
+        self.busy += started.elapsed();
     }
 }

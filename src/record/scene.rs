@@ -11,7 +11,7 @@ use foxglove::messages::{
 
 pub const FRAME_ID: &str = "world";
 
-fn timestamp(t: f64) -> Timestamp {
+pub(crate) fn timestamp(t: f64) -> Timestamp {
     let ns = super::sim_nanos(t);
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }

@@ -1,0 +1,879 @@
+//! The recording (issue 6), read back with the `mcap` crate's reader, never the writer's state:
+//! every message decoded against the schema stored in the file, counts, times, field sizes;
+//! a valid, finished file after a normal end, a failure and Ctrl-C (SIGINT); reruns that
+//! overwrite; the fluid grids on synthetic fields; the picture tool; and Foxglove's own
+//! Python readers when they are installed (`pip install mcap mcap-protobuf-support`).
+
+use foxglove::messages::{Grid, SceneUpdate};
+use prost::Message;
+use prost_types::field_descriptor_proto::{Label, Type};
+use prost_types::{DescriptorProto, FileDescriptorSet};
+use sieveflow::record::grid::{self, FluidFields};
+use sieveflow::record::metrics::decoded;
+use sieveflow::record::{sim_nanos, Recorder};
+use sieveflow::sim::{FrameSink, Simulation};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_sieveflow");
+const PICTURE: &str = env!("CARGO_BIN_EXE_sieveflow-picture");
+
+fn case(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(name)
+}
+
+/// A fresh, empty directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("record")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("run sieveflow")
+}
+
+/// No temporary files left beside the outputs.
+fn assert_no_temp_files(dir: &Path) {
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left in {dir:?}: {left:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// An independent reading of a file: the mcap crate's reader, and a protobuf walker driven by
+// the schema stored in the file.
+
+struct Msg {
+    topic: String,
+    schema: String,
+    log_time: u64,
+    publish_time: u64,
+    data: Vec<u8>,
+}
+
+struct Read {
+    summary: mcap::Summary,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    messages: Vec<Msg>,
+}
+
+impl Read {
+    fn topic(&self, topic: &str) -> Vec<&Msg> {
+        self.messages.iter().filter(|m| m.topic == topic).collect()
+    }
+}
+
+/// Reads a finished MCAP file: it must have a summary (footer, statistics, indexes).
+fn read(path: &Path) -> Read {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("read {path:?}: {e}"));
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap_or_else(|e| panic!("{path:?}: {e}"))
+        .unwrap_or_else(|| panic!("{path:?}: no summary section, the file was not finished"));
+    mcap::read::footer(&bytes).expect("footer");
+    let mut metadata = BTreeMap::new();
+    for index in &summary.metadata_indexes {
+        let m = mcap::read::metadata(&bytes, index).expect("metadata record");
+        metadata.insert(m.name, m.metadata);
+    }
+    let mut messages = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("message stream") {
+        let m = m.expect("a message");
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
+        assert_eq!(
+            m.channel.message_encoding, "protobuf",
+            "{}",
+            m.channel.topic
+        );
+        assert_eq!(schema.encoding, "protobuf", "{}", m.channel.topic);
+        // Every message against the schema in the file, not against our own types.
+        let fds = FileDescriptorSet::decode(&schema.data[..]).expect("schema is a descriptor set");
+        walk(&fds, &schema.name, &m.data)
+            .unwrap_or_else(|e| panic!("{} ({}): {e}", m.channel.topic, schema.name));
+        messages.push(Msg {
+            topic: m.channel.topic.clone(),
+            schema: schema.name.clone(),
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+            data: m.data.into_owned(),
+        });
+    }
+    // The summary's statistics agree with what is in the chunks.
+    let stats = summary.stats.as_ref().expect("statistics");
+    assert_eq!(stats.message_count as usize, messages.len());
+    for (id, n) in &stats.channel_message_counts {
+        let topic = &summary.channels[id].topic;
+        let got = messages.iter().filter(|m| &m.topic == topic).count();
+        assert_eq!(got as u64, *n, "{topic}: count in the summary");
+    }
+    Read {
+        summary,
+        metadata,
+        messages,
+    }
+}
+
+/// All message types of a descriptor set by full name (`package.Outer.Inner`).
+fn message_types(fds: &FileDescriptorSet) -> HashMap<String, DescriptorProto> {
+    fn add(map: &mut HashMap<String, DescriptorProto>, prefix: &str, m: &DescriptorProto) {
+        let name = format!("{prefix}.{}", m.name());
+        for n in &m.nested_type {
+            add(map, &name, n);
+        }
+        map.insert(name, m.clone());
+    }
+    let mut map = HashMap::new();
+    for f in &fds.file {
+        for m in &f.message_type {
+            add(&mut map, f.package(), m);
+        }
+    }
+    map
+}
+
+fn varint(buf: &mut &[u8]) -> Result<u64, String> {
+    let mut v = 0u64;
+    for shift in (0..64).step_by(7) {
+        let (&b, rest) = buf.split_first().ok_or("truncated varint")?;
+        *buf = rest;
+        v |= ((b & 0x7f) as u64) << shift;
+        if b & 0x80 == 0 {
+            return Ok(v);
+        }
+    }
+    Err("varint too long".into())
+}
+
+fn take<'a>(buf: &mut &'a [u8], n: usize) -> Result<&'a [u8], String> {
+    if buf.len() < n {
+        return Err(format!("truncated: {n} bytes wanted, {} left", buf.len()));
+    }
+    let (a, b) = buf.split_at(n);
+    *buf = b;
+    Ok(a)
+}
+
+/// Decodes `data` as message `full_name` of `fds`: every field must be declared, with the wire
+/// type its declared type has; strings UTF-8; nested messages recursively. Returns the number
+/// of fields read.
+fn walk(fds: &FileDescriptorSet, full_name: &str, data: &[u8]) -> Result<usize, String> {
+    let types = message_types(fds);
+    walk_in(&types, full_name.trim_start_matches('.'), data)
+}
+
+/// Protobuf name resolution: `.a.B` is absolute; `B` is looked up from the innermost scope
+/// of `scope` (a message's full name) outwards.
+fn resolve(types: &HashMap<String, DescriptorProto>, scope: &str, name: &str) -> Option<String> {
+    if let Some(abs) = name.strip_prefix('.') {
+        return types.contains_key(abs).then(|| abs.to_string());
+    }
+    let mut scope = scope.to_string();
+    loop {
+        let candidate = if scope.is_empty() {
+            name.to_string()
+        } else {
+            format!("{scope}.{name}")
+        };
+        if types.contains_key(&candidate) {
+            return Some(candidate);
+        }
+        if scope.is_empty() {
+            return None;
+        }
+        scope = scope
+            .rsplit_once('.')
+            .map_or(String::new(), |(s, _)| s.to_string());
+    }
+}
+
+fn walk_in(
+    types: &HashMap<String, DescriptorProto>,
+    name: &str,
+    data: &[u8],
+) -> Result<usize, String> {
+    let desc = types
+        .get(name)
+        .ok_or_else(|| format!("type {name} not in the schema"))?;
+    let mut buf = data;
+    let mut n = 0;
+    while !buf.is_empty() {
+        let key = varint(&mut buf)?;
+        let (number, wire) = ((key >> 3) as i32, key & 7);
+        let field = desc
+            .field
+            .iter()
+            .find(|f| f.number() == number)
+            .ok_or_else(|| format!("{name}: field number {number} is not in the schema"))?;
+        let fname = format!("{name}.{}", field.name());
+        let expected = match field.r#type() {
+            Type::Double | Type::Fixed64 | Type::Sfixed64 => 1,
+            Type::Float | Type::Fixed32 | Type::Sfixed32 => 5,
+            Type::String | Type::Bytes | Type::Message => 2,
+            _ => 0, // varints: ints, bool, enum
+        };
+        let packed = wire == 2 && expected != 2 && field.label() == Label::Repeated;
+        if wire != expected && !packed {
+            return Err(format!(
+                "{fname}: wire type {wire}, the schema's {:?} needs {expected}",
+                field.r#type()
+            ));
+        }
+        match wire {
+            0 => {
+                varint(&mut buf)?;
+            }
+            1 => {
+                take(&mut buf, 8)?;
+            }
+            5 => {
+                take(&mut buf, 4)?;
+            }
+            2 => {
+                let len = varint(&mut buf)? as usize;
+                let body = take(&mut buf, len)?;
+                match field.r#type() {
+                    Type::String => {
+                        std::str::from_utf8(body).map_err(|e| format!("{fname}: {e}"))?;
+                    }
+                    Type::Message => {
+                        let inner = resolve(types, name, field.type_name())
+                            .ok_or_else(|| format!("{fname}: no type {}", field.type_name()))?;
+                        walk_in(types, &inner, body)?;
+                    }
+                    Type::Bytes => {}
+                    _ => {
+                        let size = match expected {
+                            1 => 8,
+                            5 => 4,
+                            _ => 0,
+                        };
+                        if size > 0 && len % size != 0 {
+                            return Err(format!("{fname}: packed length {len}"));
+                        }
+                    }
+                }
+            }
+            w => return Err(format!("{fname}: wire type {w} is not protobuf 3")),
+        }
+        n += 1;
+    }
+    Ok(n)
+}
+
+fn stamp_ns(ts: &Option<foxglove::messages::Timestamp>) -> u64 {
+    let ts = ts.as_ref().expect("timestamp set");
+    ts.sec() as u64 * 1_000_000_000 + ts.nsec() as u64
+}
+
+/// Checks what every sieveflow recording holds; returns the frame times [ns].
+fn check_common(r: &Read, case_path: &Path, status: &str) -> Vec<u64> {
+    let meta = &r.metadata["sieveflow.case"];
+    assert_eq!(meta["sieveflow_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(meta["case_path"], case_path.display().to_string());
+    // The stored case loads, and is the case that ran.
+    let stored = sieveflow::case::load_str("stored", &meta["case_toml"], &[]).expect("loads");
+    let run = &r.metadata["sieveflow.run"];
+    assert_eq!(run["status"], status, "{run:?}");
+
+    let scene = r.topic("/scene");
+    let metrics = r.topic("/metrics");
+    assert!(!scene.is_empty());
+    assert_eq!(
+        scene.len(),
+        metrics.len(),
+        "one scene and one metrics per frame"
+    );
+    assert_eq!(run["frames"], scene.len().to_string());
+    let times: Vec<u64> = scene.iter().map(|m| m.log_time).collect();
+    assert_eq!(times[0], 0, "the first frame is t = 0");
+    assert!(times.windows(2).all(|w| w[0] < w[1]), "times increase");
+    let interval = sim_nanos(stored.scene.output_interval);
+    for (k, t) in times.iter().enumerate() {
+        // Frames at multiples of the output interval (the last may be the end time).
+        let expect = (k as u64 * interval).min(sim_nanos(stored.scene.end_time));
+        assert!(
+            t.abs_diff(expect) <= 1,
+            "frame {k}: t = {t} ns, expected {expect} ns"
+        );
+    }
+    let n_particles = stored.scene.particles.len();
+    for (s, m) in scene.iter().zip(&metrics) {
+        assert_eq!(s.schema, "foxglove.SceneUpdate");
+        assert_eq!(s.publish_time, s.log_time);
+        assert_eq!(m.log_time, s.log_time);
+        let su = SceneUpdate::decode(&s.data[..]).unwrap();
+        let anchors = stored
+            .scene
+            .particles
+            .iter()
+            .filter(|p| p.anchor.is_some())
+            .count();
+        assert_eq!(su.entities.len(), 1 + n_particles + anchors);
+        let ids: Vec<&str> = su.entities.iter().map(|e| e.id.as_str()).collect();
+        assert!(ids.contains(&"box"));
+        for i in 0..n_particles {
+            assert!(ids.contains(&format!("particle/{i}").as_str()), "{ids:?}");
+        }
+        for e in &su.entities {
+            assert_eq!(stamp_ns(&e.timestamp), s.log_time, "{}", e.id);
+            assert_eq!(e.frame_id, "world");
+        }
+        let mm = decoded::decode(&m.data).unwrap();
+        assert_eq!(sim_nanos(mm.t), m.log_time);
+        assert_eq!(mm.particles.len(), n_particles);
+        for (k, p) in mm.particles.iter().enumerate() {
+            let spec = &stored.scene.particles[k];
+            assert_eq!(p.id as usize, k);
+            assert_eq!(p.kind, spec.kind.name());
+            assert_eq!(p.displacement.is_some(), spec.anchor.is_some());
+            if let (Some(a), Some(dx), Some(dy)) = (spec.anchor, p.dx, p.dy) {
+                assert!((p.x - a[0] - dx).abs() < 1e-12 && (p.y - a[1] - dy).abs() < 1e-12);
+            }
+            // The disk of the scene sits where the metrics say.
+            let e = su
+                .entities
+                .iter()
+                .find(|e| e.id == format!("particle/{k}"))
+                .unwrap();
+            let pos = e.cylinders[0]
+                .pose
+                .as_ref()
+                .unwrap()
+                .position
+                .as_ref()
+                .unwrap();
+            assert_eq!((pos.x, pos.y), (p.x, p.y));
+            let size = e.cylinders[0].size.as_ref().unwrap();
+            assert_eq!((size.x, size.y), (spec.diameter, spec.diameter));
+        }
+        // No fluid: the fluid entries are absent, not zero.
+        if stored.scene.fluid.is_none() {
+            assert_eq!(
+                (mm.liquid_volume, mm.front_x, mm.max_speed),
+                (None, None, None)
+            );
+            assert!(mm
+                .particles
+                .iter()
+                .all(|p| p.fx.is_none() && p.fy.is_none()));
+        }
+    }
+    times
+}
+
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn oscillator_recording_reads_back_and_decodes() {
+    let dir = scratch("oscillator");
+    let out = dir.join("osc.mcap");
+    let summary = dir.join("osc.json");
+    let case_path = case("oscillator_c4.toml");
+    let o = run(&[
+        case_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = read(&out);
+    let times = check_common(&r, &case_path, "completed");
+    // end 2 s, frames every 5 ms: 401 frames, the last at exactly 2 s.
+    assert_eq!(times.len(), 401);
+    assert_eq!(*times.last().unwrap(), 2_000_000_000);
+    let topics: Vec<&str> = r
+        .summary
+        .channels
+        .values()
+        .map(|c| c.topic.as_str())
+        .collect();
+    assert_eq!(
+        topics.len(),
+        2,
+        "{topics:?}: no fluid channels without a fluid"
+    );
+    // Chunked and zstd-compressed.
+    assert!(!r.summary.chunk_indexes.is_empty());
+    assert!(r
+        .summary
+        .chunk_indexes
+        .iter()
+        .all(|c| c.compression == "zstd"));
+    // The metrics agree with the summary JSON, frame by frame.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let frames = json["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), times.len());
+    for (f, m) in frames.iter().zip(r.topic("/metrics")) {
+        let mm = decoded::decode(&m.data).unwrap();
+        // (serde_json's default float parsing may be an ulp off.)
+        let same = |json: &serde_json::Value, v: f64| {
+            let j = json.as_f64().unwrap();
+            assert!((j - v).abs() <= 4.0 * f64::EPSILON * v.abs(), "{j} vs {v}");
+        };
+        same(&f["t"], mm.t);
+        same(&f["dt"], mm.dt);
+        same(&f["kinetic_energy"], mm.kinetic_energy);
+        same(&f["particles"][0]["x"], mm.particles[0].x);
+        same(&f["particles"][0]["vy"], mm.particles[0].vy);
+    }
+    // The stored case is the effective one: rerunning it from the recording gives the same file
+    // contents (deterministic: simulation time, not wall time, everywhere).
+    let stored = dir.join("stored.toml");
+    std::fs::write(&stored, &r.metadata["sieveflow.case"]["case_toml"]).unwrap();
+    let again = dir.join("again.mcap");
+    let o = run(&[
+        stored.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let r2 = read(&again);
+    assert_eq!(r2.messages.len(), r.messages.len());
+    for (a, b) in r.messages.iter().zip(&r2.messages) {
+        assert_eq!(
+            (&a.topic, a.log_time, &a.data),
+            (&b.topic, b.log_time, &b.data)
+        );
+    }
+    assert_no_temp_files(&dir);
+}
+
+#[test]
+fn set_overrides_are_stored_in_the_recording() {
+    let dir = scratch("set");
+    let out = dir.join("set.mcap");
+    let case_path = case("oscillator_c1.toml");
+    let o = run(&[
+        case_path.to_str().unwrap(),
+        "--set",
+        "time.end=0.5",
+        "--set",
+        "trapping.stiffness=2.5e4",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let r = read(&out);
+    check_common(&r, &case_path, "completed");
+    let toml = &r.metadata["sieveflow.case"]["case_toml"];
+    let stored = sieveflow::case::load_str("stored", toml, &[]).unwrap();
+    assert_eq!(stored.scene.end_time, 0.5);
+    assert_eq!(stored.scene.particles[0].spring.unwrap().stiffness, 2.5e4);
+    assert_eq!(r.topic("/scene").len(), 101);
+}
+
+#[test]
+fn a_failed_run_leaves_a_finished_recording() {
+    let dir = scratch("failed");
+    let out = dir.join("failed.mcap");
+    let case_path = case("oscillator_c4.toml");
+    // A velocity that overflows the first step: the run stops on a non-finite state.
+    let o = run(&[
+        case_path.to_str().unwrap(),
+        "--set",
+        "particles[0].velocity=[1e300, 0.0]",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("non-finite"), "{stderr}");
+    let r = read(&out);
+    let times = check_common(&r, &case_path, "failed");
+    assert_eq!(times, vec![0], "the frames before the failure: t = 0 only");
+    assert!(r.metadata["sieveflow.run"]["failure"].contains("non-finite"));
+    assert_no_temp_files(&dir);
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
+    let dir = scratch("sigint");
+    let out = dir.join("long.mcap");
+    let case_path = case("oscillator_c4.toml");
+    let mut child = Command::new(BIN)
+        .args([
+            case_path.to_str().unwrap(),
+            "--set",
+            "time.end=1e5",
+            "--set",
+            "time.output_interval=0.01",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way: the temporary recording exists and has grown past the
+    // first chunk (the frames are being written).
+    let tmp = dir.join(format!(".long.mcap.tmp-{}", child.id()));
+    let started = Instant::now();
+    while std::fs::metadata(&tmp).map_or(true, |m| m.len() < (2 << 20)) {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run did not get going"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if started.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("the run did not stop on SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let r = read(&out);
+    let times = check_common(&r, &case_path, "interrupted");
+    assert!(times.len() > 100, "{} frames", times.len());
+    let end: f64 = r.metadata["sieveflow.run"]["end_time"].parse().unwrap();
+    assert!(end < 1e5);
+    assert!(*times.last().unwrap() <= sim_nanos(end));
+    assert_no_temp_files(&dir);
+}
+
+#[test]
+fn a_rerun_overwrites_the_recording_safely() {
+    let dir = scratch("rerun");
+    let out = dir.join("run.mcap");
+    let case_path = case("oscillator_c1.toml");
+    // Something that is not a recording is in the way.
+    std::fs::write(&out, b"not an mcap file").unwrap();
+    for (end, frames) in [("1.0", 201), ("0.25", 51)] {
+        let o = run(&[
+            case_path.to_str().unwrap(),
+            "--set",
+            &format!("time.end={end}"),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r = read(&out);
+        assert_eq!(check_common(&r, &case_path, "completed").len(), frames);
+        assert_no_temp_files(&dir);
+    }
+    // The temporary file of another run (here: one killed hard, SIGKILL) is left alone.
+    let stale = dir.join(".run.mcap.tmp-1");
+    std::fs::write(&stale, b"half a file").unwrap();
+    let o = run(&[
+        case_path.to_str().unwrap(),
+        "--set",
+        "time.end=0.1",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(read(&out).topic("/scene").len(), 21);
+    assert!(stale.exists());
+}
+
+/// A smooth synthetic field with distinct values in every cell, different along x and y.
+fn synthetic(nx: usize, ny: usize, h: f64, f: impl Fn(f64, f64) -> f64) -> Vec<f64> {
+    let mut v = vec![0.0; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            v[j * nx + i] = f((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
+        }
+    }
+    v
+}
+
+/// Writes a recording of the oscillator case at t = 0 with synthetic fluid fields, as the
+/// fluid solver will hand them over: a liquid column in the left 0.3 m up to 0.6 m.
+fn synthetic_fluid_recording(out: &Path, nx: usize, ny: usize) -> (f64, [Vec<f64>; 5]) {
+    let case_path = case("oscillator_c4.toml");
+    let loaded = sieveflow::case::load(&case_path, &[]).unwrap();
+    let h = loaded.scene.size[0] / nx as f64;
+    assert!((h * ny as f64 - loaded.scene.size[1]).abs() < 1e-12);
+    let phi = synthetic(nx, ny, h, |x, y| if x < 0.3 && y < 0.6 { 1.0 } else { 0.0 });
+    let p = synthetic(nx, ny, h, |x, y| 1000.0 * 9.81 * (0.6 - y).max(0.0) + x);
+    let alpha = synthetic(nx, ny, h, |x, y| {
+        (1.0 - 10.0 * ((x - 0.6).hypot(y - 0.5) - 0.05).max(0.0)).max(0.0)
+    });
+    let u = synthetic(nx, ny, h, |x, y| x + 2.0 * y);
+    let v = synthetic(nx, ny, h, |x, y| -3.0 * x + y * y);
+    let sim = Simulation::new(loaded.scene.clone());
+    let mut rec = Recorder::create(out, &loaded).unwrap();
+    let frame = sim.frame();
+    rec.frame(&sim, &frame);
+    rec.log_fluid(
+        frame.t,
+        &FluidFields {
+            nx,
+            ny,
+            h,
+            liquid_fraction: &phi,
+            pressure: &p,
+            solid_fraction: &alpha,
+            u: &u,
+            v: &v,
+        },
+    );
+    rec.set_outcome(&sieveflow::record::Outcome {
+        status: "completed".into(),
+        failure: None,
+        end_time: 0.0,
+        steps: 0,
+    })
+    .unwrap();
+    rec.finish().unwrap();
+    (h, [phi, p, alpha, u, v])
+}
+
+#[test]
+fn fluid_grids_overlay_the_scene() {
+    let dir = scratch("grids");
+    let out = dir.join("grids.mcap");
+    // Not square in cells would need a non-square box; 20 x 20 on the 1 m box, and the layout
+    // checks below tell i from j because the fields differ along x and y.
+    let (nx, ny) = (20, 20);
+    let (h, [phi, p, alpha, u, v]) = synthetic_fluid_recording(&out, nx, ny);
+    let r = read(&out);
+    let expect: [(&str, &[&str], Vec<&Vec<f64>>); 4] = [
+        ("/fluid/liquid_fraction", &["liquid_fraction"], vec![&phi]),
+        ("/fluid/pressure", &["pressure"], vec![&p]),
+        ("/fluid/velocity", &["u", "v", "speed"], vec![&u, &v]),
+        ("/fluid/solid_fraction", &["solid_fraction"], vec![&alpha]),
+    ];
+    for (topic, names, values) in expect {
+        let msgs = r.topic(topic);
+        assert_eq!(msgs.len(), 1, "{topic}");
+        let m = msgs[0];
+        assert_eq!(m.schema, "foxglove.Grid");
+        assert_eq!(m.log_time, 0);
+        let g = Grid::decode(&m.data[..]).unwrap();
+        assert_eq!(stamp_ns(&g.timestamp), m.log_time);
+        assert_eq!(g.frame_id, "world", "same frame as the scene");
+        let pose = g.pose.as_ref().unwrap();
+        let o = pose.position.as_ref().unwrap();
+        assert_eq!(
+            (o.x, o.y),
+            (0.0, 0.0),
+            "origin = the box's lower-left corner"
+        );
+        assert!(o.z < 0.0, "below the disks");
+        let q = pose.orientation.as_ref().unwrap();
+        assert_eq!((q.x, q.y, q.z, q.w), (0.0, 0.0, 0.0, 1.0));
+        let cs = g.cell_size.as_ref().unwrap();
+        assert_eq!((cs.x, cs.y), (h, h));
+        assert_eq!(g.column_count as usize, nx);
+        let stride = 4 * names.len();
+        assert_eq!(g.cell_stride as usize, stride);
+        assert_eq!(g.row_stride as usize, nx * stride);
+        assert_eq!(g.data.len(), nx * ny * stride, "{topic}: rows = ny");
+        let got: Vec<&str> = g.fields.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(got, names);
+        for (k, f) in g.fields.iter().enumerate() {
+            assert_eq!(f.offset as usize, 4 * k);
+            assert_eq!(f.r#type, 7, "FLOAT32");
+        }
+        // By the Grid's own rule: the element at byte offset b has its corner at
+        // y = b / row_stride * cell_size.y, x = (b % row_stride) / cell_stride * cell_size.x;
+        // its value must be the field at that cell's centre.
+        for (k, field) in values.iter().enumerate() {
+            for b in (4 * k..g.data.len()).step_by(stride) {
+                let y = (b / g.row_stride as usize) as f64 * cs.y;
+                let x = ((b % g.row_stride as usize) / stride) as f64 * cs.x;
+                let (i, j) = ((x / h).round() as usize, (y / h).round() as usize);
+                let value = f32::from_le_bytes(g.data[b..b + 4].try_into().unwrap());
+                assert_eq!(value, field[j * nx + i] as f32, "{topic} cell ({i}, {j})");
+            }
+        }
+        if topic == "/fluid/velocity" {
+            let (_, _, speed) = grid::read_field(&g, "speed").unwrap();
+            for k in 0..nx * ny {
+                assert!((speed[k] - u[k].hypot(v[k])).abs() < 1e-5 * (1.0 + speed[k]));
+            }
+        }
+        let (rx, ry, back) = grid::read_field(&g, names[0]).unwrap();
+        assert_eq!((rx, ry), (nx, ny));
+        for k in 0..nx * ny {
+            assert_eq!(back[k], values[0][k] as f32 as f64);
+        }
+    }
+}
+
+/// Decodes a PNG (8-bit RGB/RGBA) into (width, height, RGB of a pixel).
+fn png_pixels(path: &Path) -> (u32, u32, impl Fn(u32, u32) -> [u8; 3]) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    let (w, h) = (info.width, info.height);
+    let line = info.line_size;
+    (w, h, move |x: u32, y: u32| {
+        let o = y as usize * line + x as usize * channels;
+        [buf[o], buf[o + 1], buf[o + 2]]
+    })
+}
+
+#[test]
+fn picture_tool_draws_a_snapshot_from_a_recording() {
+    let dir = scratch("picture-snapshot");
+    let out = dir.join("grids.mcap");
+    synthetic_fluid_recording(&out, 50, 50);
+    let png = dir.join("snap.png");
+    let o = Command::new(PICTURE)
+        .args(["snapshot", out.to_str().unwrap(), "--time", "0", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, px) = png_pixels(&png);
+    assert_eq!(w, 800);
+    // Find the box outline from inside (a row low in the picture, a column at the right, away
+    // from the particle) to map metres to pixels.
+    let dark = |c: [u8; 3]| c.iter().all(|&v| v < 60);
+    let row = h * 3 / 4;
+    let left = (0..w / 2).rev().find(|&x| dark(px(x, row))).unwrap();
+    let right = (w / 2..w).find(|&x| dark(px(x, row))).unwrap();
+    let col = left + (right - left) * 17 / 20; // x = 0.85 m
+    let top = (0..h / 2).rev().find(|&y| dark(px(col, y))).unwrap();
+    let bottom = (h / 2..h).find(|&y| dark(px(col, y))).unwrap();
+    let at = |x: f64, y: f64| {
+        let px_x = left as f64 + x * (right - left) as f64;
+        let px_y = bottom as f64 - y * (bottom - top) as f64;
+        px(px_x.round() as u32, px_y.round() as u32)
+    };
+    let blue = |c: [u8; 3]| c[2] > c[0] + 40 && c[2] > 150;
+    let white = |c: [u8; 3]| c.iter().all(|&v| v > 240);
+    let grey = |c: [u8; 3]| c[0] == c[1] && c[1] == c[2] && (100..200).contains(&c[0]);
+    assert!(
+        blue(at(0.15, 0.3)),
+        "liquid in the column: {:?}",
+        at(0.15, 0.3)
+    );
+    assert!(white(at(0.15, 0.8)), "gas above it: {:?}", at(0.15, 0.8));
+    assert!(white(at(0.8, 0.2)), "gas beside it: {:?}", at(0.8, 0.2));
+    // The trapping particle (d = 0.2 m at (0.6, 0.5)) is grey, its anchor (0.5, 0.5) black.
+    assert!(
+        grey(at(0.65, 0.5)),
+        "trapping particle: {:?}",
+        at(0.65, 0.5)
+    );
+    assert!(dark(at(0.5, 0.5)), "anchor: {:?}", at(0.5, 0.5));
+}
+
+#[test]
+fn picture_tool_plots_the_oscillator_against_its_solution() {
+    let dir = scratch("picture-oscillator");
+    let out = dir.join("osc.mcap");
+    let o = run(&[
+        case("oscillator_c1.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let png = dir.join("osc.png");
+    let o = Command::new(PICTURE)
+        .args(["oscillator", out.to_str().unwrap(), "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    // "max |sieveflow - analytical| = ... m = X r(0)"
+    let rel: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_suffix(" r(0)")?.rsplit(' ').next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no error line in {stdout}"));
+    assert!(
+        rel < 1e-3,
+        "the recorded motion is off the analytical solution: {rel}"
+    );
+    let (w, h, _) = png_pixels(&png);
+    assert_eq!((w, h), (900, 700));
+    // Not an oscillator: a clear message, exit 1.
+    let bad = Command::new(PICTURE)
+        .args(["oscillator", out.to_str().unwrap(), "--particle", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no particle 3"));
+}
+
+/// Foxglove's own Python readers, when installed: every message decodes (tools/check_mcap.py).
+#[test]
+fn foxglove_python_readers_decode_every_message() {
+    let probe = Command::new("python3")
+        .args(["-c", "import mcap.reader, mcap_protobuf.decoder"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        eprintln!(
+            "skipped: Foxglove's Python readers are not installed \
+             (pip install mcap mcap-protobuf-support)"
+        );
+        return;
+    }
+    let dir = scratch("python");
+    let osc = dir.join("osc.mcap");
+    let o = run(&[
+        case("oscillator_c4.toml").to_str().unwrap(),
+        "--out",
+        osc.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let grids = dir.join("grids.mcap");
+    synthetic_fluid_recording(&grids, 20, 20);
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_mcap.py");
+    let o = Command::new("python3")
+        .arg(&script)
+        .arg(&osc)
+        .arg(&grids)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("/scene") && stdout.contains("401 messages decoded"));
+    assert!(stdout.contains("/fluid/velocity"));
+}

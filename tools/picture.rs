@@ -1,0 +1,635 @@
+//! sieveflow-picture: PNG pictures from a sieveflow MCAP recording (docs/foxglove.md).
+//!
+//! - `snapshot`: the box at given times, styled like the paper's figures: liquid shaded from
+//!   the `/fluid/liquid_fraction` grid with its φ = 0.5 contour, trapping particles grey with
+//!   their anchors black, moving particles red, the box outlined.
+//! - `oscillator`: a trapping particle's displacement against the analytical damped free
+//!   oscillation, with the parameters taken from the case stored in the recording.
+//!
+//! Everything is read back from the file: particle positions from `/metrics`, diameters,
+//! anchors and spring constants from the `sieveflow.case` metadata record.
+
+use clap::{Parser, Subcommand};
+use foxglove::messages::Grid;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use prost::Message;
+use sieveflow::case::{Kind, Scene};
+use sieveflow::record::grid;
+use sieveflow::record::metrics::decoded::{self, Metrics};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "sieveflow-picture",
+    version,
+    about = "PNG pictures from a sieveflow MCAP recording"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Snapshots of the box at the given times, styled like the paper's figures.
+    Snapshot {
+        /// The recording (.mcap) written by `sieveflow`.
+        mcap: PathBuf,
+        /// Simulation time [s]; the nearest recorded frame is drawn. Repeat for several.
+        #[arg(short, long = "time", required = true, value_name = "SECONDS")]
+        times: Vec<f64>,
+        /// A .png file (one time only) or a directory [default: beside the recording,
+        /// <stem>_t<time>.png].
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Width of the picture [pixels].
+        #[arg(long, default_value_t = 800)]
+        width: u32,
+    },
+    /// A trapping particle's displacement against the analytical damped free oscillation.
+    Oscillator {
+        /// The recording (.mcap) of an oscillator case (no fluid, no gravity).
+        mcap: PathBuf,
+        /// Which particle (index in the case's [[particles]]).
+        #[arg(long, default_value_t = 0)]
+        particle: usize,
+        /// Output .png [default: beside the recording, <stem>_oscillator.png].
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        #[arg(long, default_value_t = 900)]
+        width: u32,
+        #[arg(long, default_value_t = 700)]
+        height: u32,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+        .is_err()
+    {
+        eprintln!("error: the embedded font did not load");
+        return ExitCode::from(1);
+    }
+    let result = match cli.command {
+        Command::Snapshot {
+            mcap,
+            times,
+            out,
+            width,
+        } => snapshot(&mcap, &times, out.as_deref(), width),
+        Command::Oscillator {
+            mcap,
+            particle,
+            out,
+            width,
+            height,
+        } => oscillator(&mcap, particle, out.as_deref(), (width, height)),
+    };
+    match result {
+        Ok(paths) => {
+            for p in paths {
+                println!("{}", p.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+type Result<T> = std::result::Result<T, String>;
+
+/// What the tool needs from a recording.
+struct Recording {
+    scene: Scene,
+    /// (log time [ns], metrics), in log-time order.
+    metrics: Vec<(u64, Metrics)>,
+    /// (log time [ns], grid) of `/fluid/liquid_fraction`, in log-time order.
+    liquid: Vec<(u64, Grid)>,
+}
+
+fn read_recording(path: &Path) -> Result<Recording> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bad = |e: mcap::McapError| format!("{}: not a valid MCAP file: {e}", path.display());
+    let mut case_meta: Option<BTreeMap<String, String>> = None;
+    for record in mcap::read::LinearReader::new(&bytes).map_err(bad)? {
+        if let mcap::records::Record::Metadata(m) = record.map_err(bad)? {
+            if m.name == "sieveflow.case" {
+                case_meta = Some(m.metadata);
+            }
+        }
+    }
+    let meta = case_meta.ok_or_else(|| {
+        format!(
+            "{}: no sieveflow.case metadata (not written by sieveflow?)",
+            path.display()
+        )
+    })?;
+    let toml = meta
+        .get("case_toml")
+        .ok_or_else(|| format!("{}: sieveflow.case has no case_toml", path.display()))?;
+    let name = meta.get("case_path").cloned().unwrap_or_default();
+    let case = sieveflow::case::load_str(&name, toml, &[])
+        .map_err(|e| format!("{}: the stored case does not load: {e}", path.display()))?;
+    let mut metrics = Vec::new();
+    let mut liquid = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).map_err(bad)? {
+        let m = message.map_err(bad)?;
+        match m.channel.topic.as_str() {
+            sieveflow::record::metrics::TOPIC => metrics.push((
+                m.log_time,
+                decoded::decode(&m.data).map_err(|e| format!("/metrics: {e}"))?,
+            )),
+            t if t == grid::LIQUID.topic => liquid.push((
+                m.log_time,
+                Grid::decode(&m.data[..]).map_err(|e| format!("{t}: {e}"))?,
+            )),
+            _ => {}
+        }
+    }
+    metrics.sort_by_key(|(t, _)| *t);
+    liquid.sort_by_key(|(t, _)| *t);
+    if metrics.is_empty() {
+        return Err(format!("{}: no /metrics messages", path.display()));
+    }
+    Ok(Recording {
+        scene: case.scene,
+        metrics,
+        liquid,
+    })
+}
+
+fn nearest<T>(items: &[(u64, T)], t_ns: u64) -> Option<&(u64, T)> {
+    items.iter().min_by_key(|(t, _)| t.abs_diff(t_ns))
+}
+
+fn default_out(mcap: &Path, suffix: &str) -> PathBuf {
+    let stem = mcap
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "recording".into());
+    mcap.with_file_name(format!("{stem}_{suffix}.png"))
+}
+
+fn snapshot(mcap: &Path, times: &[f64], out: Option<&Path>, width: u32) -> Result<Vec<PathBuf>> {
+    let rec = read_recording(mcap)?;
+    let is_file = out.is_some_and(|o| o.extension().is_some_and(|e| e == "png"));
+    if is_file && times.len() > 1 {
+        return Err("--out FILE.png takes one --time; give a directory for several".into());
+    }
+    let mut written = Vec::new();
+    for &t in times {
+        if !t.is_finite() || t < 0.0 {
+            return Err(format!("--time {t}: must be a time >= 0 [s]"));
+        }
+        let (t_ns, m) = nearest(&rec.metrics, sieveflow::record::sim_nanos(t)).unwrap();
+        let frame_t = *t_ns as f64 * 1e-9;
+        if (frame_t - t).abs() > 0.5 * rec.scene.output_interval + 1e-9 {
+            eprintln!(
+                "note: no frame at t = {t} s; drawing the nearest one, t = {frame_t:.6} s \
+                 (the run ended at {:.6} s?)",
+                rec.metrics.last().unwrap().0 as f64 * 1e-9
+            );
+        }
+        let grid = nearest(&rec.liquid, *t_ns)
+            .filter(|(g, _)| g == t_ns)
+            .map(|(_, g)| g);
+        let path = match out {
+            Some(o) if is_file => o.to_path_buf(),
+            Some(dir) => {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+                default_out(
+                    &dir.join(mcap.file_name().unwrap_or_default()),
+                    &time_tag(t),
+                )
+            }
+            None => default_out(mcap, &time_tag(t)),
+        };
+        draw_snapshot(&path, &rec.scene, frame_t, m, grid, width)?;
+        if grid.is_none() && rec.scene.fluid.is_some() {
+            eprintln!("note: no {} at t = {frame_t:.6} s", grid::LIQUID.topic);
+        }
+        written.push(path);
+    }
+    Ok(written)
+}
+
+fn time_tag(t: f64) -> String {
+    format!("t{t:.3}")
+}
+
+const LIQUID_BLUE: RGBColor = RGBColor(120, 170, 225);
+const SURFACE_BLUE: RGBColor = RGBColor(20, 70, 160);
+const TRAPPING_GREY: RGBColor = RGBColor(150, 150, 150);
+const MOVING_RED: RGBColor = RGBColor(215, 35, 35);
+
+fn mix(a: RGBColor, b: RGBColor, s: f64) -> RGBColor {
+    let s = s.clamp(0.0, 1.0);
+    let m = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * s).round() as u8;
+    RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
+}
+
+fn disk(cx: f64, cy: f64, r: f64) -> Vec<(f64, f64)> {
+    let n = 96;
+    (0..=n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            (cx + r * a.cos(), cy + r * a.sin())
+        })
+        .collect()
+}
+
+/// Segments of the `level` contour of cell-centred values: marching squares on the cell
+/// centres, padded with a ring of nodes on the walls that repeat the edge values, so the
+/// contour reaches the walls.
+fn contour(nx: usize, ny: usize, h: f64, v: &[f64], level: f64) -> Vec<[(f64, f64); 2]> {
+    let axis = |n: usize| -> Vec<f64> {
+        let mut a = vec![0.0];
+        a.extend((0..n).map(|i| (i as f64 + 0.5) * h));
+        a.push(n as f64 * h);
+        a
+    };
+    let (xs, ys) = (axis(nx), axis(ny));
+    let at = |i: usize, j: usize| v[(j.clamp(1, ny) - 1) * nx + (i.clamp(1, nx) - 1)];
+    let mut segs = Vec::new();
+    for j in 0..ys.len() - 1 {
+        for i in 0..xs.len() - 1 {
+            // Corners counter-clockwise: (i,j) (i+1,j) (i+1,j+1) (i,j+1).
+            let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let val = c.map(|(a, b)| at(a, b));
+            let mut pts = Vec::with_capacity(4);
+            for e in 0..4 {
+                let (a, b) = (e, (e + 1) % 4);
+                let (va, vb) = (val[a], val[b]);
+                if (va >= level) != (vb >= level) {
+                    let s = (level - va) / (vb - va);
+                    let (pa, pb) = ((xs[c[a].0], ys[c[a].1]), (xs[c[b].0], ys[c[b].1]));
+                    pts.push((pa.0 + s * (pb.0 - pa.0), pa.1 + s * (pb.1 - pa.1)));
+                }
+            }
+            match pts.len() {
+                2 => segs.push([pts[0], pts[1]]),
+                4 => {
+                    segs.push([pts[0], pts[1]]);
+                    segs.push([pts[2], pts[3]]);
+                }
+                _ => {}
+            }
+        }
+    }
+    segs
+}
+
+fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> String + '_ {
+    move |e| format!("cannot draw {}: {e:?}", path.display())
+}
+
+fn draw_snapshot(
+    path: &Path,
+    scene: &Scene,
+    t: f64,
+    m: &Metrics,
+    liquid: Option<&Grid>,
+    width: u32,
+) -> Result<()> {
+    let [w, h] = scene.size;
+    let margin = 0.03 * w.max(h);
+    let (label_x, label_y, caption) = (45u32, 60u32, 40u32);
+    let plot_w = width.saturating_sub(label_y + 20).max(100);
+    let plot_h = ((plot_w as f64) * (h + 2.0 * margin) / (w + 2.0 * margin)).round() as u32;
+    let height = plot_h + label_x + caption + 10;
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    let e = draw_err(path);
+    root.fill(&WHITE).map_err(&e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{}   t = {t:.3} s", scene.title),
+            ("sans-serif", 17).into_font(),
+        )
+        .margin_right(20)
+        .margin_top(10)
+        .x_label_area_size(label_x)
+        .y_label_area_size(label_y)
+        .build_cartesian_2d(-margin..w + margin, -margin..h + margin)
+        .map_err(&e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()
+        .map_err(&e)?;
+
+    // Liquid: cells shaded by φ, then the free surface φ = 0.5.
+    if let Some(g) = liquid {
+        let name = grid::LIQUID.fields[0];
+        let (nx, ny, phi) =
+            grid::read_field(g, name).ok_or_else(|| format!("grid has no FLOAT32 {name}"))?;
+        let cs = g.cell_size.as_ref().map_or(w / nx as f64, |c| c.x);
+        chart
+            .draw_series(
+                phi.iter()
+                    .enumerate()
+                    .filter(|(_, v)| **v > 0.02)
+                    .map(|(k, v)| {
+                        let (i, j) = (k % nx, k / nx);
+                        let (x0, y0) = (i as f64 * cs, j as f64 * cs);
+                        Rectangle::new(
+                            [(x0, y0), (x0 + cs, y0 + cs)],
+                            mix(WHITE, LIQUID_BLUE, *v).filled(),
+                        )
+                    }),
+            )
+            .map_err(&e)?;
+        chart
+            .draw_series(
+                contour(nx, ny, cs, &phi, 0.5)
+                    .into_iter()
+                    .map(|s| PathElement::new(s.to_vec(), SURFACE_BLUE.stroke_width(2))),
+            )
+            .map_err(&e)?;
+    }
+
+    // The box.
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)],
+            BLACK.stroke_width(3),
+        )))
+        .map_err(&e)?;
+
+    // Springs under the disks, then the disks, then the anchors on top.
+    for p in &m.particles {
+        let Some(spec) = scene.particles.get(p.id as usize) else {
+            continue;
+        };
+        if let Some([ax, ay]) = spec.anchor {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(ax, ay), (p.x, p.y)],
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(&e)?;
+        }
+    }
+    for p in &m.particles {
+        let Some(spec) = scene.particles.get(p.id as usize) else {
+            continue;
+        };
+        let fill = match spec.kind {
+            Kind::Trapping => TRAPPING_GREY,
+            Kind::Moving => MOVING_RED,
+        };
+        let outline = disk(p.x, p.y, spec.radius());
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline.clone(),
+                fill.filled(),
+            )))
+            .map_err(&e)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                outline,
+                BLACK.stroke_width(1),
+            )))
+            .map_err(&e)?;
+    }
+    for spec in &scene.particles {
+        if let Some([ax, ay]) = spec.anchor {
+            let r = (0.08 * spec.diameter).max(0.004 * w.max(h));
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    disk(ax, ay, r),
+                    BLACK.filled(),
+                )))
+                .map_err(&e)?;
+        }
+    }
+    root.present().map_err(&e)?;
+    Ok(())
+}
+
+/// The analytical displacement of a linear damped oscillator released from rest at u0.
+fn analytical(u0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
+    if zeta < 1.0 - 1e-9 {
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        u0 * (-zeta * omega * t).exp()
+            * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
+    } else if zeta <= 1.0 + 1e-9 {
+        u0 * (-omega * t).exp() * (1.0 + omega * t)
+    } else {
+        let s = (zeta * zeta - 1.0).sqrt();
+        let (r1, r2) = (-omega * (zeta - s), -omega * (zeta + s));
+        u0 * (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1)
+    }
+}
+
+fn oscillator(
+    mcap: &Path,
+    id: usize,
+    out: Option<&Path>,
+    size: (u32, u32),
+) -> Result<Vec<PathBuf>> {
+    let rec = read_recording(mcap)?;
+    let spec = rec
+        .scene
+        .particles
+        .get(id)
+        .ok_or_else(|| format!("the case has no particle {id}"))?;
+    let (Some(spring), Some(_)) = (spec.spring, spec.anchor) else {
+        return Err(format!("particle {id} is not a trapping particle"));
+    };
+    if rec.scene.fluid.is_some() || rec.scene.gravity != [0.0, 0.0] {
+        eprintln!(
+            "note: the analytical solution assumes no fluid and no gravity; this case has {}",
+            if rec.scene.fluid.is_some() {
+                "a fluid"
+            } else {
+                "gravity"
+            }
+        );
+    }
+    let m = spec.mass();
+    let (k, c) = (spring.stiffness, spring.damping);
+    let omega = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    // The displacement u: along the initial direction when r0 = 0 (the motion passes through
+    // the anchor and changes sign), otherwise the stretch r − r0.
+    let series: Vec<(f64, f64, f64)> = rec
+        .metrics
+        .iter()
+        .filter_map(|(t, mm)| {
+            let p = mm.particles.iter().find(|p| p.id as usize == id)?;
+            Some((*t as f64 * 1e-9, p.dx?, p.dy?))
+        })
+        .collect();
+    let Some(&(_, dx0, dy0)) = series.first() else {
+        return Err(format!("no displacement of particle {id} in /metrics"));
+    };
+    let r_start = dx0.hypot(dy0);
+    let r0 = spring.rest_length;
+    let u: Vec<(f64, f64)> = if r0 == 0.0 {
+        if r_start == 0.0 {
+            return Err("the particle starts at its anchor: nothing oscillates".into());
+        }
+        let (ex, ey) = (dx0 / r_start, dy0 / r_start);
+        series
+            .iter()
+            .map(|&(t, dx, dy)| (t, dx * ex + dy * ey))
+            .collect()
+    } else {
+        series
+            .iter()
+            .map(|&(t, dx, dy)| (t, dx.hypot(dy) - r0))
+            .collect()
+    };
+    let u0 = u[0].1;
+    let t_end = u.last().unwrap().0.max(1e-9);
+    let err: Vec<(f64, f64)> = u
+        .iter()
+        .map(|&(t, v)| (t, v - analytical(u0, omega, zeta, t)))
+        .collect();
+    let max_err = err.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+
+    let path = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_out(mcap, "oscillator"));
+    let root = BitMapBackend::new(&path, size).into_drawing_area();
+    let e = draw_err(&path);
+    root.fill(&WHITE).map_err(&e)?;
+    let title = format!(
+        "{}\nk = {k:.4} N/m, c = {c:.4} N s/m, m = {m:.4} kg/m (per unit depth): \
+         ω = {omega:.3} rad/s, ζ = {zeta:.4}",
+        rec.scene.title
+    );
+    let (upper, lower) = root.split_vertically((size.1 as f64 * 0.68) as u32);
+    let lines: Vec<&str> = title.lines().collect();
+    let upper = upper.titled(lines[0], ("sans-serif", 16)).map_err(&e)?;
+    upper
+        .draw_text(
+            lines.get(1).copied().unwrap_or(""),
+            &("sans-serif", 13).into_text_style(&upper),
+            (70, 0),
+        )
+        .map_err(&e)?;
+    let upper = upper.margin(18, 0, 0, 0);
+    draw_displacement(&upper, &u, u0, omega, zeta, t_end, r0 == 0.0).map_err(&e)?;
+    draw_error(&lower, &err, max_err, u0, t_end).map_err(&e)?;
+    root.present().map_err(&e)?;
+
+    println!(
+        "max |sieveflow - analytical| = {max_err:.3e} m = {:.3e} r(0)",
+        max_err / u0.abs()
+    );
+    Ok(vec![path.clone()])
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+type DrawResult = std::result::Result<
+    (),
+    DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>,
+>;
+
+fn draw_displacement(
+    area: &Area,
+    u: &[(f64, f64)],
+    u0: f64,
+    omega: f64,
+    zeta: f64,
+    t_end: f64,
+    signed: bool,
+) -> DrawResult {
+    let a = u0.abs() * 1.1;
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(25)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t_end, -a..a)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .x_desc("t [s]")
+        .y_desc(if signed {
+            "displacement along r(0) [m]"
+        } else {
+            "r − r0 [m]"
+        })
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()?;
+    let n = 2000;
+    chart
+        .draw_series(LineSeries::new(
+            (0..=n).map(|k| {
+                let t = t_end * k as f64 / n as f64;
+                (t, analytical(u0, omega, zeta, t))
+            }),
+            BLACK.stroke_width(2),
+        ))?
+        .label("analytical: r0 e^(−ζωt) [cos ω_d t + ζ/√(1−ζ²) sin ω_d t]")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    let step = (u.len() / 150).max(1);
+    chart
+        .draw_series(
+            u.iter()
+                .step_by(step)
+                .map(|&(t, v)| Circle::new((t, v), 3, MOVING_RED.filled())),
+        )?
+        .label("sieveflow")
+        .legend(|(x, y)| Circle::new((x + 10, y), 3, MOVING_RED.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
+}
+
+fn draw_error(area: &Area, err: &[(f64, f64)], max_err: f64, u0: f64, t_end: f64) -> DrawResult {
+    let a = (max_err * 1.2).max(1e-12);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(25)
+        .caption(
+            format!(
+                "sieveflow − analytical: max |error| = {max_err:.3e} m = {:.2e} r(0)",
+                max_err / u0.abs()
+            ),
+            ("sans-serif", 13),
+        )
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t_end, -a..a)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .x_desc("t [s]")
+        .y_desc("error [m]")
+        .y_label_formatter(&|v| {
+            if v.abs() < 1e-6 * a {
+                "0".into()
+            } else {
+                format!("{v:.1e}")
+            }
+        })
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        err.iter().copied(),
+        MOVING_RED.stroke_width(2),
+    ))?;
+    Ok(())
+}
