@@ -877,3 +877,32 @@ fn foxglove_python_readers_decode_every_message() {
     assert!(stdout.contains("/scene") && stdout.contains("401 messages decoded"));
     assert!(stdout.contains("/fluid/velocity"));
 }
+
+#[test]
+fn live_without_the_feature_or_with_a_bad_address_is_bad_input() {
+    let dir = scratch("live-flag");
+    let out = dir.join("x.mcap");
+    let case_path = case("oscillator_c1.toml");
+    let args = |live: &str| {
+        run(&[
+            case_path.to_str().unwrap(),
+            live,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+    };
+    let bad = args("--live=nonsense");
+    assert_eq!(bad.status.code(), Some(2));
+    let msg = String::from_utf8_lossy(&bad.stderr);
+    if cfg!(feature = "live") {
+        assert!(msg.contains("HOST:PORT"), "{msg}");
+    } else {
+        assert!(msg.contains("--features live"), "{msg}");
+        let o = args("--live");
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--features live"));
+    }
+    assert!(!out.exists(), "nothing written on bad input");
+    assert_no_temp_files(&dir);
+}
