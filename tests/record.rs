@@ -906,3 +906,70 @@ fn live_without_the_feature_or_with_a_bad_address_is_bad_input() {
     assert!(!out.exists(), "nothing written on bad input");
     assert_no_temp_files(&dir);
 }
+
+/// The layout in tools/ names only topics, grid fields and metrics paths that recordings have.
+#[test]
+fn the_foxglove_layout_matches_the_channels() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/foxglove-layout.json");
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let grids = [grid::LIQUID, grid::PRESSURE, grid::VELOCITY, grid::SOLID];
+    // The metrics fields, from the schema the recorder writes.
+    let schema = <sieveflow::record::metrics::Metrics as foxglove::Encode>::get_schema().unwrap();
+    let types = message_types(&FileDescriptorSet::decode(&schema.data[..]).unwrap());
+    let fields = |name: &str| -> Vec<String> {
+        types[name]
+            .field
+            .iter()
+            .map(|f| f.name().to_string())
+            .collect()
+    };
+    let (top, per_particle) = (
+        fields("metrics.Metrics"),
+        fields("metrics.Metrics.ParticleMetrics"),
+    );
+    let config = layout["configById"].as_object().unwrap();
+    let mut panels = 0;
+    for (id, panel) in config {
+        if id.starts_with("3D!") {
+            for (topic, settings) in panel["topics"].as_object().unwrap() {
+                if topic == "/scene" {
+                    continue;
+                }
+                let g = grids
+                    .iter()
+                    .find(|g| g.topic == topic)
+                    .unwrap_or_else(|| panic!("{id}: unknown topic {topic}"));
+                let field = settings["colorField"].as_str().unwrap();
+                assert!(g.fields.contains(&field), "{id}: {topic} has no {field}");
+            }
+            assert_eq!(panel["followTf"], "world");
+        } else if id.starts_with("Plot!") {
+            for p in panel["paths"].as_array().unwrap() {
+                let v = p["value"].as_str().unwrap();
+                let rest = v
+                    .strip_prefix("/metrics.")
+                    .unwrap_or_else(|| panic!("{id}: {v}"));
+                if let Some(r) = rest.strip_prefix("particles[") {
+                    let (k, f) = r.split_once("].").unwrap();
+                    k.parse::<usize>().unwrap();
+                    assert!(per_particle.iter().any(|n| n == f), "{id}: {v}");
+                } else {
+                    assert!(top.iter().any(|n| n == rest), "{id}: {v}");
+                }
+            }
+        } else {
+            panic!("unexpected panel {id}");
+        }
+        panels += 1;
+    }
+    assert!(panels >= 3);
+    // Every panel is placed in the layout tree.
+    let tree = layout["layout"].to_string();
+    for id in config.keys() {
+        assert!(
+            tree.contains(&format!("\"{id}\"")),
+            "{id} not in the layout"
+        );
+    }
+}
