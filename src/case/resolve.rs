@@ -56,6 +56,9 @@ impl Particle {
     }
 }
 
+/// Largest number of output frames a case may ask for (they are all held for the summary).
+pub const MAX_FRAMES: f64 = 1.0e6;
+
 /// Default upper bound of the time step when nothing else limits it [s]
 /// (docs/validation.md, oscillator convergence table).
 pub const DEFAULT_MAX_DT: f64 = 1.0e-3;
@@ -100,6 +103,17 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
     let gravity = finite2("domain.gravity", file.domain.gravity)?;
     let end_time = positive("time.end", file.time.end)?;
     let output_interval = positive("time.output_interval", file.time.output_interval)?;
+    // Every frame is kept in memory for the summary: bound their number.
+    if end_time / output_interval > MAX_FRAMES {
+        return Err(CaseError::invalid(
+            "time.output_interval",
+            format!(
+                "gives {:.3e} frames; at most {MAX_FRAMES:.0e} are allowed, i.e. output_interval >= {:.3e} s for end = {end_time} s",
+                end_time / output_interval,
+                end_time / MAX_FRAMES
+            ),
+        ));
+    }
     let max_dt = match file.time.max_dt {
         Some(v) => positive("time.max_dt", v)?,
         None => DEFAULT_MAX_DT,
@@ -149,6 +163,9 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         particles.push(resolve_particle(i, p, file)?);
     }
     check_geometry(size, &particles)?;
+    if file.solver.spring == SpringIntegrator::Exact {
+        check_rk4_substeps(&particles, max_dt)?;
+    }
 
     if let Some(fluid) = &file.fluid {
         check_fluid(fluid, size)?;
@@ -215,6 +232,16 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
     };
     let diameter = required(p.diameter, defaults.diameter, "diameter")?;
     let density = required(p.density, defaults.density, "density")?;
+    let mass = density * std::f64::consts::PI * diameter * diameter / 4.0;
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(CaseError::invalid(
+            &key("diameter"),
+            format!(
+                "with density {density} kg/m^3 gives the mass per unit depth {mass} kg/m; \
+                 diameter and density must give a finite mass > 0"
+            ),
+        ));
+    }
     let center = finite2(&key("center"), p.center)?;
     let velocity = finite2(&key("velocity"), p.velocity.unwrap_or([0.0, 0.0]))?;
 
@@ -253,7 +280,6 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
             } else {
                 (defaults.damping, defaults.damping_ratio)
             };
-            let mass = density * std::f64::consts::PI * diameter * diameter / 4.0;
             let damping = match (c, zeta) {
                 (Some(c), _) => non_negative(&key("damping"), c)?,
                 (None, Some(z)) => {
@@ -261,6 +287,12 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
                 }
                 (None, None) => 0.0,
             };
+            if !damping.is_finite() {
+                return Err(CaseError::invalid(
+                    &key("damping_ratio"),
+                    format!("gives a damping c = 2 zeta sqrt(k m) that is not finite ({damping}); give smaller values"),
+                ));
+            }
             let rest_length = non_negative(
                 &key("rest_length"),
                 p.rest_length.or(defaults.rest_length).unwrap_or(0.0),
@@ -284,6 +316,31 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
         anchor,
         spring,
     })
+}
+
+/// A particle so light or a spring so stiff that one step of `max_dt` would need more RK4
+/// substeps than the integrator takes: say so now rather than go unstable later.
+fn check_rk4_substeps(particles: &[Particle], max_dt: f64) -> Result<(), CaseError> {
+    use crate::bodies::spring::{rk4_substeps_needed, MAX_RK4_SUBSTEPS};
+    for (i, p) in particles.iter().enumerate() {
+        let Some(s) = &p.spring else { continue };
+        let needed = rk4_substeps_needed(s, p.mass(), max_dt);
+        if !(needed <= MAX_RK4_SUBSTEPS as f64) {
+            let dt_max = max_dt * MAX_RK4_SUBSTEPS as f64 / needed;
+            return Err(CaseError::invalid(
+                "time.max_dt",
+                format!(
+                    "particles[{i}] (k = {:.3e} N/m, c = {:.3e} N s/m, m = {:.3e} kg/m) would need {needed:.3e} RK4 \
+                     substeps per step of {max_dt} s, more than {MAX_RK4_SUBSTEPS}: give time.max_dt <= {dt_max:.3e} s, \
+                     or a softer spring or heavier particle",
+                    s.stiffness,
+                    s.damping,
+                    p.mass()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_geometry(size: [f64; 2], particles: &[Particle]) -> Result<(), CaseError> {
@@ -353,11 +410,11 @@ fn check_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<(), CaseError> {
         ));
     }
     if let Some(cfl) = f.cfl {
-        if !(cfl.is_finite() && cfl > 0.0 && cfl <= 1.0) {
+        if !(cfl.is_finite() && cfl > 0.0 && cfl <= 0.5) {
             return Err(CaseError::invalid(
                 "fluid.cfl",
                 format!(
-                    "must lie in (0, 1]: the geometric VOF is bounded only up to CFL 1 (got {cfl})"
+                    "must lie in (0, 0.5]: the split geometric VOF stays bounded only for a CFL number of at most 1/2 (got {cfl})"
                 ),
             ));
         }
