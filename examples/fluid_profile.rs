@@ -7,7 +7,10 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(128);
     let t_end: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.35);
-    let sets = vec![format!("fluid.cells=[{n},{n}]"), format!("time.end={t_end}")];
+    let sets = vec![
+        format!("fluid.cells=[{n},{n}]"),
+        format!("time.end={t_end}"),
+    ];
     let c = case::load(std::path::Path::new("cases/dambreak.toml"), &sets).expect("case");
     let mut sim = Simulation::new(c.scene);
     let start = Instant::now();

@@ -86,7 +86,11 @@ impl Momentum {
                 for (cell, sign) in [(i - 1, -1.0), (i, 1.0)] {
                     let m = 0.5 * (self.mass_x[g.u(cell, j)] + self.mass_x[g.u(cell + 1, j)]);
                     let (c0, c1) = (cell as isize, cell as isize + 1);
-                    let val = if m >= 0.0 { limited(uf(c0 - 1), uf(c0), uf(c1)) } else { limited(uf(c1 + 1), uf(c1), uf(c0)) };
+                    let val = if m >= 0.0 {
+                        limited(uf(c0 - 1), uf(c0), uf(c1))
+                    } else {
+                        limited(uf(c1 + 1), uf(c1), uf(c0))
+                    };
                     out += sign * m * val;
                 }
                 // y-fluxes at the corners (i, j) and (i, j+1); zero on the floor and lid
@@ -97,7 +101,11 @@ impl Momentum {
                     let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
                     let uc = |b: isize| u[g.u(i, b.clamp(0, ny as isize - 1) as usize)];
                     let (r0, r1) = (row as isize - 1, row as isize);
-                    let val = if m >= 0.0 { limited(uc(r0 - 1), uc(r0), uc(r1)) } else { limited(uc(r1 + 1), uc(r1), uc(r0)) };
+                    let val = if m >= 0.0 {
+                        limited(uc(r0 - 1), uc(r0), uc(r1))
+                    } else {
+                        limited(uc(r1 + 1), uc(r1), uc(r0))
+                    };
                     out += sign * m * val;
                 }
                 let m_old = 0.5 * (rho_old[g.c(i - 1, j)] + rho_old[g.c(i, j)]);
@@ -115,7 +123,11 @@ impl Momentum {
                 for (cell, sign) in [(j - 1, -1.0), (j, 1.0)] {
                     let m = 0.5 * (self.mass_y[g.v(i, cell)] + self.mass_y[g.v(i, cell + 1)]);
                     let (c0, c1) = (cell as isize, cell as isize + 1);
-                    let val = if m >= 0.0 { limited(vf(c0 - 1), vf(c0), vf(c1)) } else { limited(vf(c1 + 1), vf(c1), vf(c0)) };
+                    let val = if m >= 0.0 {
+                        limited(vf(c0 - 1), vf(c0), vf(c1))
+                    } else {
+                        limited(vf(c1 + 1), vf(c1), vf(c0))
+                    };
                     out += sign * m * val;
                 }
                 for (col, sign) in [(i, -1.0), (i + 1, 1.0)] {
@@ -125,7 +137,11 @@ impl Momentum {
                     let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
                     let vc = |a: isize| v[g.v(a.clamp(0, nx as isize - 1) as usize, j)];
                     let (c0, c1) = (col as isize - 1, col as isize);
-                    let val = if m >= 0.0 { limited(vc(c0 - 1), vc(c0), vc(c1)) } else { limited(vc(c1 + 1), vc(c1), vc(c0)) };
+                    let val = if m >= 0.0 {
+                        limited(vc(c0 - 1), vc(c0), vc(c1))
+                    } else {
+                        limited(vc(c1 + 1), vc(c1), vc(c0))
+                    };
                     out += sign * m * val;
                 }
                 let m_old = 0.5 * (rho_old[g.c(i, j - 1)] + rho_old[g.c(i, j)]);

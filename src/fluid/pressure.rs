@@ -160,7 +160,8 @@ impl Pressure {
             let (fnx, cnx, cny) = (f.nx, c.nx, c.ny);
             for j in 0..cny {
                 for i in 0..=cnx {
-                    let a = f.ax[(2 * j) * (fnx + 1) + 2 * i] + f.ax[(2 * j + 1) * (fnx + 1) + 2 * i];
+                    let a =
+                        f.ax[(2 * j) * (fnx + 1) + 2 * i] + f.ax[(2 * j + 1) * (fnx + 1) + 2 * i];
                     c.ax[j * (cnx + 1) + i] = 0.5 * a;
                 }
             }
@@ -203,7 +204,10 @@ impl Pressure {
             for j in 0..c.ny {
                 for i in 0..c.nx {
                     let fi = |a: usize, b: usize| f.r[b * f.nx + a];
-                    c.b[j * c.nx + i] = fi(2 * i, 2 * j) + fi(2 * i + 1, 2 * j) + fi(2 * i, 2 * j + 1) + fi(2 * i + 1, 2 * j + 1);
+                    c.b[j * c.nx + i] = fi(2 * i, 2 * j)
+                        + fi(2 * i + 1, 2 * j)
+                        + fi(2 * i, 2 * j + 1)
+                        + fi(2 * i + 1, 2 * j + 1);
                 }
             }
             c.x.fill(0.0);
@@ -229,14 +233,20 @@ impl Pressure {
     pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
         let n = rhs.len();
         let mean = rhs.iter().sum::<f64>() / n as f64;
-        let norm_b = rhs.iter().map(|b| (b - mean) * (b - mean)).sum::<f64>().sqrt();
+        let norm_b = rhs
+            .iter()
+            .map(|b| (b - mean) * (b - mean))
+            .sum::<f64>()
+            .sqrt();
         self.levels[0].apply(p, &mut self.q);
         for k in 0..n {
             self.r[k] = rhs[k] - mean - self.q[k];
         }
         let mut rr = dot(&self.r, &self.r).sqrt();
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
-        let floor = 1e-15 * self.levels[0].diag.iter().fold(0.0f64, |a, &d| a.max(d)) * p.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
+        let floor = 1e-15
+            * self.levels[0].diag.iter().fold(0.0f64, |a, &d| a.max(d))
+            * p.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
         let target = (self.tolerance * norm_b).max(floor);
         let mut it = 0;
         if rr > target {
@@ -296,12 +306,20 @@ mod tests {
             }
             for j in 1..ny {
                 for i in 0..nx {
-                    ay[j * nx + i] = if j < 20 { 1e-3 } else if j == 20 { 2.0 / 1001.0 } else { 1.0 };
+                    ay[j * nx + i] = if j < 20 {
+                        1e-3
+                    } else if j == 20 {
+                        2.0 / 1001.0
+                    } else {
+                        1.0
+                    };
                 }
             }
         }
         p.update_hierarchy();
-        let mut rhs: Vec<f64> = (0..nx * ny).map(|k| ((k * 7919) % 101) as f64 - 50.0).collect();
+        let mut rhs: Vec<f64> = (0..nx * ny)
+            .map(|k| ((k * 7919) % 101) as f64 - 50.0)
+            .collect();
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         rhs.iter_mut().for_each(|x| *x -= mean);
         let mut x = vec![0.0; nx * ny];

@@ -69,6 +69,9 @@ pub struct Recorder {
     /// case without fluid has no empty grid channels.
     grids: Option<[Channel<Grid>; 4]>,
     first_liquid_volume: Option<f64>,
+    /// Cell-centre velocities of the last fluid frame (reused buffers).
+    u: Vec<f64>,
+    v: Vec<f64>,
     tmp_path: PathBuf,
     path: PathBuf,
     /// Output frames recorded so far.
@@ -134,6 +137,8 @@ impl Recorder {
             metrics,
             grids: None,
             first_liquid_volume: None,
+            u: Vec::new(),
+            v: Vec::new(),
             tmp_path,
             path: path.to_path_buf(),
             frames: 0,
@@ -175,9 +180,15 @@ impl Recorder {
         self.busy
     }
 
-    /// Records the fluid grids of the frame at time `t`.
+    /// Records the fluid grids of the frame at time `t` (the frame sink does it for
+    /// `sim.fluid`; public for tests and tools that make grids of their own).
     pub fn log_fluid(&mut self, t: f64, fields: &FluidFields) {
         let started = Instant::now();
+        self.write_fluid(t, fields);
+        self.busy += started.elapsed();
+    }
+
+    fn write_fluid(&mut self, t: f64, fields: &FluidFields) {
         let ns = sim_nanos(t);
         let context = &self.context;
         let channels = self.grids.get_or_insert_with(|| {
@@ -187,7 +198,6 @@ impl Recorder {
         for (channel, msg) in channels.iter().zip(grid::fluid_grids(t, fields)) {
             channel.log_with_time(&msg, ns);
         }
-        self.busy += started.elapsed();
     }
 
     /// Stores how the run ended (metadata `sieveflow.run`); call before [`Recorder::finish`].
@@ -301,8 +311,40 @@ impl FrameSink for Recorder {
         if self.first_liquid_volume.is_none() {
             self.first_liquid_volume = frame.liquid_volume;
         }
+        let v0 = sim
+            .fluid
+            .as_ref()
+            .map(|f| f.initial_volume())
+            .or(self.first_liquid_volume);
         self.metrics
-            .log_with_time(&metrics::metrics(sim, frame, self.first_liquid_volume), t);
+            .log_with_time(&metrics::metrics(sim, frame, v0), t);
+        if let Some(fluid) = &sim.fluid {
+            let g = *fluid.grid();
+            self.u.clear();
+            self.v.clear();
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    let [u, v] = fluid.cell_velocity(i, j);
+                    self.u.push(u);
+                    self.v.push(v);
+                }
+            }
+            let (u, v) = (std::mem::take(&mut self.u), std::mem::take(&mut self.v));
+            self.write_fluid(
+                frame.t,
+                &FluidFields {
+                    nx: g.nx,
+                    ny: g.ny,
+                    h: g.h,
+                    liquid_fraction: fluid.liquid_fraction(),
+                    pressure: fluid.pressure(),
+                    solid_fraction: fluid.solid_fraction(),
+                    u: &u,
+                    v: &v,
+                },
+            );
+            (self.u, self.v) = (u, v);
+        }
         #[cfg(feature = "live")]
         if let Some((s, _)) = &self.server {
             s.broadcast_time(t);
