@@ -126,7 +126,7 @@ fn spawn_live(out: &Path) -> (Child, u16) {
         .arg(&case)
         .args([
             "--set",
-            "time.end=1e5",
+            "time.end=1e4",
             "--set",
             "time.output_interval=0.01",
             "--live=127.0.0.1:0",

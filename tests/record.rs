@@ -365,8 +365,12 @@ fn check_common(r: &Read, case_path: &Path, status: &str) -> Vec<u64> {
             let size = e.cylinders[0].size.as_ref().unwrap();
             assert_eq!((size.x, size.y), (spec.diameter, spec.diameter));
         }
-        // No fluid: the fluid entries are absent, not zero.
-        if stored.scene.fluid.is_none() {
+        if stored.scene.fluid.is_some() {
+            assert!(mm.liquid_volume.is_some() && mm.front_x.is_some() && mm.max_speed.is_some());
+            let err = mm.liquid_volume_error.unwrap();
+            assert!(err.abs() < 1e-6, "liquid volume error {err}");
+        } else {
+            // No fluid: the fluid entries are absent, not zero.
             assert_eq!(
                 (mm.liquid_volume, mm.front_x, mm.max_speed),
                 (None, None, None)
@@ -462,6 +466,55 @@ fn oscillator_recording_reads_back_and_decodes() {
 }
 
 #[test]
+fn a_fluid_run_records_its_grids_every_frame() {
+    let dir = scratch("dambreak");
+    let out = dir.join("db.mcap");
+    let case_path = case("dambreak.toml");
+    let o = run(&[
+        case_path.to_str().unwrap(),
+        "--set",
+        "fluid.cells=[32, 32]",
+        "--set",
+        "time.end=0.05",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = read(&out);
+    let times = check_common(&r, &case_path, "completed");
+    assert_eq!(times.len(), 6);
+    for g in [grid::LIQUID, grid::PRESSURE, grid::VELOCITY, grid::SOLID] {
+        let msgs = r.topic(g.topic);
+        assert_eq!(
+            msgs.iter().map(|m| m.log_time).collect::<Vec<_>>(),
+            times,
+            "{}: one grid per frame",
+            g.topic
+        );
+        for m in msgs {
+            let grid = Grid::decode(&m.data[..]).unwrap();
+            assert_eq!(stamp_ns(&grid.timestamp), m.log_time);
+            let cs = grid.cell_size.unwrap();
+            assert_eq!((cs.x, cs.y), (1.0 / 32.0, 1.0 / 32.0));
+            for name in g.fields {
+                let (nx, ny, values) = grid::read_field(&grid, name).unwrap();
+                assert_eq!((nx, ny), (32, 32));
+                assert!(values.iter().all(|v| v.is_finite()), "{name}");
+            }
+        }
+    }
+    // At t = 0 the liquid is the column: x < 0.3 m, y < 0.6 m.
+    let g0 = Grid::decode(&r.topic(grid::LIQUID.topic)[0].data[..]).unwrap();
+    let (_, _, phi) = grid::read_field(&g0, "liquid_fraction").unwrap();
+    let volume: f64 = phi.iter().sum::<f64>() / (32.0 * 32.0);
+    assert!((volume - 0.18).abs() < 1e-6, "{volume}");
+    assert_eq!(phi[5 * 32 + 2], 1.0, "cell (2, 5) is liquid");
+    assert_eq!(phi[25 * 32 + 2], 0.0, "cell (2, 25) is gas");
+    assert_eq!(phi[5 * 32 + 20], 0.0, "cell (20, 5) is gas");
+}
+
+#[test]
 fn set_overrides_are_stored_in_the_recording() {
     let dir = scratch("set");
     let out = dir.join("set.mcap");
@@ -520,7 +573,7 @@ fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
         .args([
             case_path.to_str().unwrap(),
             "--set",
-            "time.end=1e5",
+            "time.end=1e4",
             "--set",
             "time.output_interval=0.01",
             "--out",
@@ -533,10 +586,10 @@ fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
         .spawn()
         .unwrap();
     // Wait until the run is under way: the temporary recording exists and has grown past the
-    // first chunk (the frames are being written).
+    // first chunks (the frames are being written). 1e6 frames, the most a case may ask for.
     let tmp = dir.join(format!(".long.mcap.tmp-{}", child.id()));
     let started = Instant::now();
-    while std::fs::metadata(&tmp).map_or(true, |m| m.len() < (2 << 20)) {
+    while std::fs::metadata(&tmp).map_or(true, |m| m.len() < (256 << 10)) {
         assert!(
             started.elapsed() < Duration::from_secs(60),
             "the run did not get going"
@@ -567,7 +620,7 @@ fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
     let times = check_common(&r, &case_path, "interrupted");
     assert!(times.len() > 100, "{} frames", times.len());
     let end: f64 = r.metadata["sieveflow.run"]["end_time"].parse().unwrap();
-    assert!(end < 1e5);
+    assert!(end < 1e4);
     assert!(*times.last().unwrap() <= sim_nanos(end));
     assert_no_temp_files(&dir);
 }
