@@ -1,8 +1,8 @@
 //! The simulation: owns the parts and advances them in the order of one coupled step.
 
 use crate::bodies::Bodies;
-use crate::case::{Kind, Scene};
 use crate::fluid::Fluid;
+use crate::case::{Kind, Scene};
 use crate::summary::{Frame, ParticleFrame, ParticleInfo};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -40,10 +40,7 @@ pub struct Simulation {
 impl Simulation {
     pub fn new(scene: Scene) -> Self {
         let bodies = (!scene.particles.is_empty()).then(|| Bodies::new(&scene));
-        let fluid = scene
-            .fluid
-            .as_ref()
-            .map(|f| Fluid::new(f, scene.size, scene.gravity));
+        let fluid = scene.fluid.as_ref().map(|f| Fluid::new(f, scene.size, scene.gravity));
         let n = scene.particles.len();
         Simulation {
             scene,
@@ -109,15 +106,8 @@ impl Simulation {
 
     /// Stops a run that went unstable, naming what, where and when.
     fn check(&mut self) -> Result<(), Stop> {
-        if let Some(why) = self
-            .fluid
-            .as_ref()
-            .and_then(|f| f.diagnose(FLUID_SPEED_LIMIT))
-        {
-            return Err(Stop::Failed(format!(
-                "{why} at t = {:.6} s (step {})",
-                self.t, self.steps
-            )));
+        if let Some(why) = self.fluid.as_ref().and_then(|f| f.diagnose(FLUID_SPEED_LIMIT)) {
+            return Err(Stop::Failed(format!("{why} at t = {:.6} s (step {})", self.t, self.steps)));
         }
         let Some(bodies) = &self.bodies else {
             return Ok(());

@@ -50,15 +50,7 @@ pub struct Fluid {
 
 /// Area of the union of `boxes` inside the rectangle [x0, x1] × [y0, y1] (exact:
 /// strips between the boxes' x-edges, union of y-intervals in each strip).
-fn union_area_in(
-    boxes: &[([f64; 2], [f64; 2])],
-    x0: f64,
-    x1: f64,
-    y0: f64,
-    y1: f64,
-    xs: &mut Vec<f64>,
-    ys: &mut Vec<(f64, f64)>,
-) -> f64 {
+fn union_area_in(boxes: &[([f64; 2], [f64; 2])], x0: f64, x1: f64, y0: f64, y1: f64, xs: &mut Vec<f64>, ys: &mut Vec<(f64, f64)>) -> f64 {
     xs.clear();
     xs.push(x0);
     xs.push(x1);
@@ -103,11 +95,7 @@ fn union_area_in(
 impl Fluid {
     pub fn new(spec: &FluidSpec, size: [f64; 2], gravity: [f64; 2]) -> Self {
         let [nx, ny] = spec.cells;
-        let grid = Grid {
-            nx,
-            ny,
-            h: size[0] / nx as f64,
-        };
+        let grid = Grid { nx, ny, h: size[0] / nx as f64 };
         let mut phi = vec![0.0; grid.cells()];
         let boxes: Vec<_> = spec.liquid_boxes.iter().map(|b| (b.min, b.max)).collect();
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
@@ -119,8 +107,7 @@ impl Fluid {
                 phi[grid.c(i, j)] = (a / (h * h)).clamp(0.0, 1.0);
             }
         }
-        let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0)
-            .then(|| viscous::Viscous::new(&grid));
+        let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0).then(|| viscous::Viscous::new(&grid));
         let mut fluid = Fluid {
             grid,
             rho_liquid: spec.liquid.density,
@@ -141,12 +128,7 @@ impl Fluid {
             vof: vof::Vof::new(&grid),
             momentum: advect::Momentum::new(&grid),
             viscous,
-            pressure: pressure::Pressure::new(
-                nx,
-                ny,
-                spec.pressure_tolerance
-                    .unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
-            ),
+            pressure: pressure::Pressure::new(nx, ny, spec.pressure_tolerance.unwrap_or(DEFAULT_PRESSURE_TOLERANCE)),
             initial_volume: 0.0,
             phase_seconds: [0.0; 4],
         };
@@ -183,10 +165,7 @@ impl Fluid {
     /// Velocity at the centre of cell (i, j): mean of the two faces in each direction.
     pub fn cell_velocity(&self, i: usize, j: usize) -> [f64; 2] {
         let g = &self.grid;
-        [
-            0.5 * (self.u[g.u(i, j)] + self.u[g.u(i + 1, j)]),
-            0.5 * (self.v[g.v(i, j)] + self.v[g.v(i, j + 1)]),
-        ]
+        [0.5 * (self.u[g.u(i, j)] + self.u[g.u(i + 1, j)]), 0.5 * (self.v[g.v(i, j)] + self.v[g.v(i, j + 1)])]
     }
 
     fn update_density(&mut self) {
@@ -236,19 +215,12 @@ impl Fluid {
     /// Surge front: centre x of the right-most bottom-row cell with φ > ½ [m].
     pub fn front_x(&self) -> f64 {
         let g = &self.grid;
-        (0..g.nx)
-            .rev()
-            .find(|&i| self.phi[g.c(i, 0)] > 0.5)
-            .map_or(0.0, |i| (i as f64 + 0.5) * g.h)
+        (0..g.nx).rev().find(|&i| self.phi[g.c(i, 0)] > 0.5).map_or(0.0, |i| (i as f64 + 0.5) * g.h)
     }
 
     /// Smallest and largest φ (boundedness check).
     pub fn phi_range(&self) -> (f64, f64) {
-        self.phi
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
-                (a.min(f), b.max(f))
-            })
+        self.phi.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| (a.min(f), b.max(f)))
     }
 
     /// The largest stable step: advective CFL combined with gravity (Kang, Fedkiw & Liu
@@ -260,11 +232,7 @@ impl Fluid {
         let c = umax / h + vmax / h;
         let gmag = (self.gravity[0].powi(2) + self.gravity[1].powi(2)).sqrt();
         let rate = 0.5 * (c + (c * c + 4.0 * gmag / h).sqrt());
-        let mut dt = if rate > 0.0 {
-            self.cfl / rate
-        } else {
-            f64::INFINITY
-        };
+        let mut dt = if rate > 0.0 { self.cfl / rate } else { f64::INFINITY };
         if let Some(v) = &self.viscous {
             dt = dt.min(v.stable_dt(self));
         }
@@ -338,8 +306,7 @@ impl Fluid {
         let s = g.h / dt;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)]
-                    - self.v[g.v(i, j)];
+                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)] - self.v[g.v(i, j)];
                 self.rhs[g.c(i, j)] = -s * div;
             }
         }
@@ -365,8 +332,7 @@ impl Fluid {
         let mut m: f64 = 0.0;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)]
-                    - self.v[g.v(i, j)];
+                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)] - self.v[g.v(i, j)];
                 m = m.max(div.abs());
             }
         }
@@ -399,9 +365,7 @@ impl Fluid {
             for i in 0..g.nx {
                 let (f, p) = (self.phi[g.c(i, j)], self.p[g.c(i, j)]);
                 if !f.is_finite() || !p.is_finite() {
-                    return Some(format!(
-                        "non-finite liquid fraction {f} or pressure {p} in cell ({i}, {j})"
-                    ));
+                    return Some(format!("non-finite liquid fraction {f} or pressure {p} in cell ({i}, {j})"));
                 }
             }
         }

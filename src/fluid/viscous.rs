@@ -17,11 +17,7 @@ pub struct Viscous {
 
 impl Viscous {
     pub fn new(g: &Grid) -> Self {
-        Viscous {
-            mu: vec![0.0; g.cells()],
-            du: vec![0.0; g.u_faces()],
-            dv: vec![0.0; g.v_faces()],
-        }
+        Viscous { mu: vec![0.0; g.cells()], du: vec![0.0; g.u_faces()], dv: vec![0.0; g.v_faces()] }
     }
 
     /// Explicit diffusion limit Δt ≤ h²/(8 ν_max); ν of a mixture cell never exceeds the
@@ -48,12 +44,7 @@ impl Viscous {
         }
         let mut mu_sum = 0.0;
         let mut n = 0.0;
-        for (a, b) in [
-            (i.wrapping_sub(1), j.wrapping_sub(1)),
-            (i, j.wrapping_sub(1)),
-            (i.wrapping_sub(1), j),
-            (i, j),
-        ] {
+        for (a, b) in [(i.wrapping_sub(1), j.wrapping_sub(1)), (i, j.wrapping_sub(1)), (i.wrapping_sub(1), j), (i, j)] {
             if a < nx && b < ny {
                 mu_sum += self.mu[g.c(a, b)];
                 n += 1.0;
@@ -84,25 +75,19 @@ impl Viscous {
         for (m, &phi) in self.mu.iter_mut().zip(&f.phi) {
             *m = f.mu_gas + (f.mu_liquid - f.mu_gas) * phi;
         }
-        let txx = |c_i: usize, j: usize| {
-            2.0 * self.mu[g.c(c_i, j)] * (f.u[g.u(c_i + 1, j)] - f.u[g.u(c_i, j)]) / h
-        };
-        let tyy = |i: usize, c_j: usize| {
-            2.0 * self.mu[g.c(i, c_j)] * (f.v[g.v(i, c_j + 1)] - f.v[g.v(i, c_j)]) / h
-        };
+        let txx = |c_i: usize, j: usize| 2.0 * self.mu[g.c(c_i, j)] * (f.u[g.u(c_i + 1, j)] - f.u[g.u(c_i, j)]) / h;
+        let tyy = |i: usize, c_j: usize| 2.0 * self.mu[g.c(i, c_j)] * (f.v[g.v(i, c_j + 1)] - f.v[g.v(i, c_j)]) / h;
         for j in 0..ny {
             for i in 1..nx {
                 let rho = 0.5 * (f.rho[g.c(i - 1, j)] + f.rho[g.c(i, j)]);
-                let div = (txx(i, j) - txx(i - 1, j)) / h
-                    + (self.shear(f, i, j + 1) - self.shear(f, i, j)) / h;
+                let div = (txx(i, j) - txx(i - 1, j)) / h + (self.shear(f, i, j + 1) - self.shear(f, i, j)) / h;
                 self.du[g.u(i, j)] = dt * div / rho;
             }
         }
         for j in 1..ny {
             for i in 0..nx {
                 let rho = 0.5 * (f.rho[g.c(i, j - 1)] + f.rho[g.c(i, j)]);
-                let div = (self.shear(f, i + 1, j) - self.shear(f, i, j)) / h
-                    + (tyy(i, j) - tyy(i, j - 1)) / h;
+                let div = (self.shear(f, i + 1, j) - self.shear(f, i, j)) / h + (tyy(i, j) - tyy(i, j - 1)) / h;
                 self.dv[g.v(i, j)] = dt * div / rho;
             }
         }

@@ -111,10 +111,8 @@ impl Vof {
                 }
                 let (im, ip) = (i.saturating_sub(1), (i + 1).min(nx - 1));
                 let p = |a: usize, b: usize| phi[g.c(a, b)];
-                let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm))
-                    - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
-                let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp))
-                    - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
+                let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm)) - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
+                let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp)) - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
                 let (mut mx, mut my) = (-gx, -gy);
                 if mx.abs() + my.abs() < 1e-14 {
                     (mx, my) = (0.0, 1.0); // flat: liquid below
@@ -157,11 +155,7 @@ impl Vof {
             for j in 0..ny {
                 for i in 1..nx {
                     let sigma = vel[g.u(i, j)] * k;
-                    let donor = if sigma > 0.0 {
-                        g.c(i - 1, j)
-                    } else {
-                        g.c(i, j)
-                    };
+                    let donor = if sigma > 0.0 { g.c(i - 1, j) } else { g.c(i, j) };
                     self.flux_x[g.u(i, j)] = self.face_flux(phi, donor, sigma, true);
                 }
             }
@@ -169,19 +163,14 @@ impl Vof {
                 for i in 0..nx {
                     let (w, e) = (g.u(i, j), g.u(i + 1, j));
                     let c = g.c(i, j);
-                    phi[c] += -(self.flux_x[e] - self.flux_x[w])
-                        + self.compress[c] * (vel[e] - vel[w]) * k;
+                    phi[c] += -(self.flux_x[e] - self.flux_x[w]) + self.compress[c] * (vel[e] - vel[w]) * k;
                 }
             }
         } else {
             for j in 1..ny {
                 for i in 0..nx {
                     let sigma = vel[g.v(i, j)] * k;
-                    let donor = if sigma > 0.0 {
-                        g.c(i, j - 1)
-                    } else {
-                        g.c(i, j)
-                    };
+                    let donor = if sigma > 0.0 { g.c(i, j - 1) } else { g.c(i, j) };
                     self.flux_y[g.v(i, j)] = self.face_flux(phi, donor, sigma, false);
                 }
             }
@@ -189,8 +178,7 @@ impl Vof {
                 for i in 0..nx {
                     let (s, n) = (g.v(i, j), g.v(i, j + 1));
                     let c = g.c(i, j);
-                    phi[c] += -(self.flux_y[n] - self.flux_y[s])
-                        + self.compress[c] * (vel[n] - vel[s]) * k;
+                    phi[c] += -(self.flux_y[n] - self.flux_y[s]) + self.compress[c] * (vel[n] - vel[s]) * k;
                 }
             }
         }
@@ -219,23 +207,12 @@ mod tests {
 
     #[test]
     fn line_constant_inverts_unit_area() {
-        for &(nx, ny) in &[
-            (0.3, 0.7),
-            (-0.2, 0.9),
-            (0.5, -0.5),
-            (-1.0, -0.1),
-            (0.0, 1.0),
-            (1.0, 0.0),
-            (-0.6, 0.0),
-        ] {
+        for &(nx, ny) in &[(0.3, 0.7), (-0.2, 0.9), (0.5, -0.5), (-1.0, -0.1), (0.0, 1.0), (1.0, 0.0), (-0.6, 0.0)] {
             for k in 1..100 {
                 let phi = k as f64 / 100.0;
                 let a = line_constant(nx, ny, phi);
                 let back = unit_area(nx, ny, a);
-                assert!(
-                    (back - phi).abs() < 1e-12,
-                    "n = ({nx}, {ny}), phi = {phi}: got {back}"
-                );
+                assert!((back - phi).abs() < 1e-12, "n = ({nx}, {ny}), phi = {phi}: got {back}");
             }
         }
     }
