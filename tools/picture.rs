@@ -418,6 +418,16 @@ fn draw_snapshot(
     Ok(())
 }
 
+/// `x` with four significant digits, without an exponent in the usual range.
+fn sig4(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !(1e-3..1e6).contains(&a) {
+        return format!("{x:.3e}");
+    }
+    let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
 /// The analytical displacement of a linear damped oscillator released from rest at u0.
 fn analytical(u0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
     if zeta < 1.0 - 1e-9 {
@@ -507,9 +517,13 @@ fn oscillator(
     let e = draw_err(&path);
     root.fill(&WHITE).map_err(&e)?;
     let title = format!(
-        "{}\nk = {k:.4} N/m, c = {c:.4} N s/m, m = {m:.4} kg/m (per unit depth): \
-         ω = {omega:.3} rad/s, ζ = {zeta:.4}",
-        rec.scene.title
+        "{}\nk = {} N/m, c = {} N s/m, m = {} kg/m (per unit depth): ω = {} rad/s, ζ = {:.4}",
+        rec.scene.title,
+        sig4(k),
+        sig4(c),
+        sig4(m),
+        sig4(omega),
+        zeta
     );
     let (upper, lower) = root.split_vertically((size.1 as f64 * 0.68) as u32);
     let lines: Vec<&str> = title.lines().collect();
