@@ -806,3 +806,356 @@ friction = 0.3
         &["particle 0: non-finite state"],
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Randomized scenes
+
+use proptest::prelude::*;
+
+#[derive(Debug, Clone)]
+struct RandomDisk {
+    slot: usize,
+    jitter: [f64; 2],
+    trapping: bool,
+    diameter: f64,
+    density: f64,
+    velocity: [f64; 2],
+    log_k: f64,
+    zeta: f64,
+    anchor_offset: [f64; 2],
+}
+
+#[derive(Debug, Clone)]
+struct RandomScene {
+    cells: Option<usize>,
+    rho_gas: f64,
+    mu: f64,
+    no_slip: bool,
+    boxes: Vec<([f64; 2], [f64; 2])>,
+    gx: f64,
+    disks: Vec<RandomDisk>,
+    dem: bool,
+    restitution: f64,
+    friction: f64,
+}
+
+fn disk_strategy() -> impl Strategy<Value = RandomDisk> {
+    (
+        (0usize..9, [-0.04..0.04f64, -0.04..0.04f64]),
+        (any::<bool>(), 0.06..0.16f64, 300.0..3000.0f64),
+        [-3.0..3.0f64, -3.0..3.0f64],
+        (3.0..6.0f64, 0.0..1.0f64, [-0.02..0.02f64, -0.02..0.02f64]),
+    )
+        .prop_map(
+            |((slot, jitter), (trapping, diameter, density), velocity, (log_k, zeta, off))| {
+                RandomDisk {
+                    slot,
+                    jitter,
+                    trapping,
+                    diameter,
+                    density,
+                    velocity,
+                    log_k,
+                    zeta,
+                    anchor_offset: off,
+                }
+            },
+        )
+}
+
+fn scene_strategy() -> impl Strategy<Value = RandomScene> {
+    (
+        (
+            prop_oneof![1 => Just(None), 5 => prop::sample::select(vec![16usize, 24, 32]).prop_map(Some)],
+            prop::sample::select(vec![1.0, 0.1]),
+            prop::sample::select(vec![0.0, 1e-3]),
+            any::<bool>(),
+        ),
+        prop::collection::vec(
+            ([0.0..0.7f64, 0.0..0.7f64], [0.1..0.6f64, 0.1..0.6f64]),
+            1..=2,
+        ),
+        prop_oneof![2 => Just(0.0), 1 => -3.0..3.0f64],
+        prop::collection::vec(disk_strategy(), 0..=4),
+        (any::<bool>(), 0.0..1.0f64, 0.0..0.5f64),
+    )
+        .prop_map(
+            |((cells, rho_gas, mu, no_slip), boxes, gx, disks, (dem, restitution, friction))| {
+                // one disk per slot of a 3 × 3 lattice (pitch 0.3 m): they never overlap at
+                // the start (0.3 − 2·0.04 > 0.16 m) and lie inside the box
+                let mut seen = [false; 9];
+                let disks = disks
+                    .into_iter()
+                    .filter(|d| !std::mem::replace(&mut seen[d.slot], true))
+                    .collect();
+                let boxes = boxes
+                    .into_iter()
+                    .map(|(lo, size)| (lo, [(lo[0] + size[0]).min(1.0), (lo[1] + size[1]).min(1.0)]))
+                    .collect();
+                RandomScene {
+                    cells,
+                    rho_gas,
+                    mu,
+                    no_slip,
+                    boxes,
+                    gx,
+                    disks,
+                    dem,
+                    restitution,
+                    friction,
+                }
+            },
+        )
+}
+
+fn scene_text(s: &RandomScene, end: f64) -> String {
+    let mut t = format!(
+        "[domain]\nsize = [1.0, 1.0]\ngravity = [{}, -9.81]\n[time]\nend = {end}\noutput_interval = {end}\n\
+         [contact]\nrestitution = {}\nfriction = {}\nmodel = \"{}\"\n",
+        s.gx,
+        s.restitution,
+        s.friction,
+        if s.dem { "dem" } else { "rapier" }
+    );
+    if let Some(n) = s.cells {
+        t += &format!(
+            "[fluid]\ncells = [{n}, {n}]\nwalls = \"{}\"\nliquid = {{ density = 1000.0, viscosity = {} }}\n\
+             gas = {{ density = {}, viscosity = {} }}\n",
+            if s.no_slip { "no-slip" } else { "free-slip" },
+            s.mu,
+            s.rho_gas,
+            s.mu * 0.018
+        );
+        for (lo, hi) in &s.boxes {
+            t += &format!("[[fluid.liquid_boxes]]\nmin = {lo:?}\nmax = {hi:?}\n");
+        }
+    }
+    for d in &s.disks {
+        let c = [
+            0.2 + 0.3 * (d.slot % 3) as f64 + d.jitter[0],
+            0.2 + 0.3 * (d.slot / 3) as f64 + d.jitter[1],
+        ];
+        t += &format!(
+            "[[particles]]\nkind = \"{}\"\ndiameter = {}\ndensity = {}\ncenter = {c:?}\nvelocity = {:?}\n",
+            if d.trapping { "trapping" } else { "moving" },
+            d.diameter,
+            d.density,
+            d.velocity
+        );
+        if d.trapping {
+            t += &format!(
+                "stiffness = {}\ndamping_ratio = {}\nanchor = [{}, {}]\n",
+                10f64.powf(d.log_k),
+                d.zeta,
+                c[0] + d.anchor_offset[0],
+                c[1] + d.anchor_offset[1]
+            );
+        }
+    }
+    t
+}
+
+/// Overlap each contact model allows in these scenes (the largest measured over 300 random
+/// scenes: rapier 0.007 (r1 + r2) between disks, 0.033 r at a wall; the DEM 0.0014 and
+/// 0.0074 r; docs/validation.md "Stability under stress"): rapier's impact overlap is at most one
+/// step's approach v_n Δt (≤ 7 m/s × 1 ms against r1 + r2 ≥ 0.06 m) plus its soft contact's
+/// static F/(m_eff (2π·30 Hz)²) ≈ 0.55 mm per disk weight; the DEM's ≤ 1 % d at its
+/// reference speed (√2 % head-on).
+const RAPIER_ALLOWED: f64 = 0.1;
+const DEM_ALLOWED: f64 = 0.03;
+
+fn check_random_scene(s: &RandomScene) -> Result<Stats, TestCaseError> {
+    let text = scene_text(s, 0.1);
+    let c = sieveflow::case::load_str("random.toml", &text, &[])
+        .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+    let mut phi_range = (0.0f64, 1.0f64);
+    let (_sim, st, r) = run_checked(&c, |sim| {
+        if let Some(f) = &sim.fluid {
+            let (lo, hi) = f.phi_range();
+            phi_range = (phi_range.0.min(lo), phi_range.1.max(hi));
+        }
+    });
+    let why = |m: String| TestCaseError::fail(format!("{m}\n{text}"));
+    r.map_err(|e| why(format!("stopped: {e:?}")))?;
+    if st.phi_drift > 1e-10 {
+        return Err(why(format!("liquid volume drift {:e}", st.phi_drift)));
+    }
+    if phi_range.0 < -1e-12 || phi_range.1 > 1.0 + 1e-12 {
+        return Err(why(format!("phi out of [0, 1]: {phi_range:?}")));
+    }
+    // Not a physical bound: a falling liquid box drives the gas through gaps a cell wide
+    // (measured up to 24 m/s over 300 scenes); a blow-up would pass it in a step or two.
+    if st.max_speed > 100.0 {
+        return Err(why(format!("fluid speed {} m/s", st.max_speed)));
+    }
+    let allowed = if s.dem { DEM_ALLOWED } else { RAPIER_ALLOWED };
+    if st.wall_overlap > 2.0 * allowed {
+        return Err(why(format!("a disk is {} r into a wall", st.wall_overlap)));
+    }
+    if st.pair_overlap > allowed {
+        return Err(why(format!(
+            "two disks overlap by {} (r1 + r2)",
+            st.pair_overlap
+        )));
+    }
+    Ok(st)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_scenes_stay_finite_conservative_inside_and_apart(s in scene_strategy()) {
+        let st = check_random_scene(&s)?;
+        if std::env::var("STRESS_VERBOSE").is_ok() {
+            eprintln!(
+                "model {} cells {:?} disks {}: steps {} pair {:.4} wall {:.4} drift {:.1e} speed {:.2} dt {:.1e}",
+                if s.dem { "dem" } else { "rapier" }, s.cells, s.disks.len(), st.steps,
+                st.pair_overlap, st.wall_overlap, st.phi_drift, st.max_speed, st.max_dt
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Long runs (`cargo test --release --test stress -- --ignored --nocapture`)
+
+#[test]
+#[ignore = "long: 10 s of sloshing at 64² (about 2 minutes)"]
+fn ten_seconds_of_sloshing_with_particles() {
+    let text = r#"
+title = "sloshing: a step of liquid collapses and sloshes between the walls, with 3 disks"
+[domain]
+size = [1.0, 1.0]
+gravity = [0.0, -9.81]
+[time]
+end = 10.0
+output_interval = 0.5
+[fluid]
+cells = [64, 64]
+liquid = { density = 1000.0, viscosity = 1.0e-3 }
+gas = { density = 1.0, viscosity = 1.8e-5 }
+[[fluid.liquid_boxes]]
+min = [0.0, 0.0]
+max = [1.0, 0.3]
+[[fluid.liquid_boxes]]
+min = [0.0, 0.3]
+max = [0.4, 0.6]
+[trapping]
+diameter = 0.1
+density = 1200.0
+stiffness = 1.0e4
+damping_ratio = 0.1767767
+initial_sag = true
+[[particles]]
+kind = "moving"
+diameter = 0.1
+density = 1500.0
+center = [0.15, 0.45]
+[[particles]]
+kind = "moving"
+diameter = 0.08
+density = 500.0
+center = [0.7, 0.2]
+[[particles]]
+kind = "trapping"
+center = [0.85, 0.15]
+[contact]
+restitution = 0.5
+friction = 0.3
+"#;
+    let c = common::load_text(text, &[]);
+    let started = std::time::Instant::now();
+    let mut next = 0.5;
+    let mut window = 0.0f64;
+    let (sim, st, r) = run_checked(&c, |sim| {
+        window = window.max(sim.fluid.as_ref().unwrap().max_speed());
+        if sim.t >= next - 1e-9 {
+            let f = sim.fluid.as_ref().unwrap();
+            let b = sim.bodies.as_ref().unwrap();
+            eprintln!(
+                "t = {:.1} s: max speed over the last 0.5 s {window:.2} m/s, KE {:.3} J/m, light disk y {:.3} m, heavy ({:.3}, {:.3}) m",
+                sim.t,
+                f.kinetic_energy() + b.kinetic_energy(),
+                b.state(1).y,
+                b.state(0).x,
+                b.state(0).y
+            );
+            window = 0.0;
+            next += 0.5;
+        }
+    });
+    eprintln!(
+        "10 s sloshing: {} steps in {:.1} s wall; largest fluid speed {:.2} m/s, particle speed {:.2} m/s, \
+         Σφ drift {:.1e}, pair overlap {:.4} (r1 + r2), wall {:.4} r, trapping displacement {:.4} m",
+        st.steps,
+        started.elapsed().as_secs_f64(),
+        st.max_speed,
+        st.max_particle_speed,
+        st.phi_drift,
+        st.pair_overlap,
+        st.wall_overlap,
+        st.max_displacement
+    );
+    r.unwrap_or_else(|e| panic!("{e:?}"));
+    assert!((sim.t - 10.0).abs() < 1e-9);
+    assert!(st.phi_drift < 1e-10);
+    assert!(st.pair_overlap < RAPIER_ALLOWED && st.wall_overlap < 2.0 * RAPIER_ALLOWED);
+    assert!(st.max_speed < 10.0, "fluid speed {} m/s", st.max_speed);
+    // the light disk floats: at the end it is at the surface (≈ 0.3 m deep layer)
+    let y = sim.bodies.as_ref().unwrap().state(1).y;
+    assert!(y > 0.25 && y < 0.4, "light disk at y = {y}");
+}
+
+/// The dam break (`cases/dambreak.toml`) to t = 1 s at n², the largest speed after every
+/// step and at every frame (the summary's `max_speed`), with where it is.
+fn dam_break_max_speed(n: usize) {
+    let cells = format!("fluid.cells=[{n},{n}]");
+    let c = common::load("dambreak", &[&cells, "time.end=1.0"]);
+    let started = std::time::Instant::now();
+    let mut worst = (0.0, 0.0, 0, 0, 0.0, 0.0);
+    let mut window = (0.0, 0.0, 0, 0, 0.0, 0.0);
+    let mut next = 0.05;
+    let (_sim, st, r) = run_checked(&c, |sim| {
+        let w = where_fastest(sim);
+        if w.0 > window.0 {
+            window = (w.0, sim.t, w.1, w.2, w.3, w.4);
+        }
+        if w.0 > worst.0 {
+            worst = window;
+        }
+        if sim.t >= next - 1e-9 {
+            let (s, t, i, j, phi, _) = window;
+            eprintln!(
+                "{n}²: t ≤ {:.2} s: largest speed {s:.2} m/s at t = {t:.4} s, cell ({i}, {j}), phi {phi:.2e}",
+                sim.t
+            );
+            window = (0.0, 0.0, 0, 0, 0.0, 0.0);
+            next += 0.05;
+        }
+    });
+    r.unwrap_or_else(|e| panic!("{e:?}"));
+    let (s, t, i, j, phi, _) = worst;
+    eprintln!(
+        "{n}²: {} steps, {:.1} s wall; largest speed {s:.2} m/s at t = {t:.4} s in cell ({i}, {j}), phi = {phi:.2e}",
+        st.steps,
+        started.elapsed().as_secs_f64()
+    );
+    assert!(
+        st.max_speed < 10.0,
+        "{n}²: max_speed {s:.2} m/s at t = {t:.4} s in cell ({i}, {j}) (phi = {phi:.2e}); issue 7 asks < 10 m/s"
+    );
+}
+
+#[test]
+#[ignore = "long, and fails today: the dam break at 128² to t = 1 s (≈ 40 s) reaches 19 m/s in the gas \
+            after the wall impact (issue 7 asks < 10 m/s)"]
+fn dam_break_max_speed_stays_below_10_m_s_at_128() {
+    dam_break_max_speed(128);
+}
+
+#[test]
+#[ignore = "long (minutes), and fails today like 128²"]
+fn dam_break_max_speed_stays_below_10_m_s_at_256() {
+    dam_break_max_speed(256);
+}
