@@ -1,7 +1,7 @@
 //! Run time against error (issue 7): the settings a case can be run at, what each costs and
 //! how far it lands from a reference.
 //!
-//!   cargo run --release --bin study -- [--only osc|dam|fig3] [--fine] [--png FILE]
+//!   cargo run --release --bin study -- [--only osc|dam|fig3|skip] [--fine] [--png FILE]
 //!
 //! (a) the Section 3 oscillator (`oscillator_c1`, `oscillator_c4`) across time steps:
 //!     max |x − x_exact|/r(0) over every step against wall time;
@@ -15,6 +15,9 @@
 //!     change it where max_dt rules), with each contact model, to t = 0.35 s: the particle
 //!     positions against the finest grid at the half step (of the same model), and the
 //!     retention (moving particles past the porous wall; liquid past it).
+//!
+//! (d) `--only skip` (not in the default run): what a scene skips, per-step wall time of
+//!     variants side by side (docs/performance.md, "What each scene skips").
 //!
 //! Wall time is `Simulation::step` alone (no recording), one thread, on whatever machine
 //! runs it: compare rows of one run, not runs of different days. Prints markdown tables
@@ -331,6 +334,180 @@ fn study_fig3(fine: bool) -> Vec<Point> {
 }
 
 // ---------------------------------------------------------------------------------------------
+// (d) what each scene skips
+
+/// Wall time per step [s] of `steps` steps of a scene (after one warm-up step), best of
+/// `reps`, the variants interleaved so a busy moment of the shared machine hits them alike;
+/// with the pressure solves' share per step [s] (`Fluid::phase_seconds`) of the best rep.
+fn per_step(variants: &[(&str, LoadedCase)], steps: usize, reps: usize) -> Vec<(f64, f64)> {
+    let mut best = vec![(f64::INFINITY, 0.0); variants.len()];
+    for _ in 0..reps {
+        for (k, (_, c)) in variants.iter().enumerate() {
+            let mut sim = Simulation::new(c.scene.clone());
+            sim.step().expect("warm-up step");
+            let p0 = sim.fluid.as_ref().map_or(0.0, |f| f.phase_seconds[3]);
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                sim.step().expect("step");
+            }
+            let t = t0.elapsed().as_secs_f64() / steps as f64;
+            let p = sim.fluid.as_ref().map_or(0.0, |f| f.phase_seconds[3]) - p0;
+            if t < best[k].0 {
+                best[k] = (t, p / steps as f64);
+            }
+        }
+    }
+    best
+}
+
+fn skip_table(title: &str, variants: Vec<(&str, LoadedCase)>, steps: usize, reps: usize) {
+    let t = per_step(&variants, steps, reps);
+    println!("\n{title}\n");
+    println!("| variant | grid | rigid-body world | viscous terms | per step [µs] | of which pressure solves [µs] | ratio |");
+    println!("|---|---|---|---|---|---|---|");
+    for (k, (name, c)) in variants.iter().enumerate() {
+        let sim = Simulation::new(c.scene.clone());
+        let grid = sim
+            .fluid
+            .as_ref()
+            .map_or("none".to_string(), |f| format!("{}²", f.grid().nx));
+        let world = if sim.bodies.is_some() { "yes" } else { "none" };
+        let viscous = match &sim.fluid {
+            Some(f) if f.viscous_increments().is_some() => "yes",
+            Some(_) => "none",
+            None => "–",
+        };
+        println!(
+            "| {name} | {grid} | {world} | {viscous} | {:.2} | {:.2} | {:.2} |",
+            1e6 * t[k].0,
+            1e6 * t[k].1,
+            t[k].0 / t[0].0
+        );
+    }
+}
+
+fn study_skips() {
+    println!("\n### (d) What each scene skips (per-step wall time, best of 5, interleaved)");
+    let tiny = "[fluid]\ncells = [8, 8]\nliquid = { density = 1000.0 }\ngas = { density = 1.0 }\n";
+    let osc = load("oscillator_c1", &[]);
+    let mut osc_fluid_text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/oscillator_c1.toml"),
+    )
+    .unwrap();
+    osc_fluid_text.push_str(tiny);
+    let osc_fluid = case::load_str("oscillator_c1 + fluid", &osc_fluid_text, &[]).unwrap();
+    skip_table(
+        "No `[fluid]`: no grid (the oscillator, 2000 steps)",
+        vec![
+            ("oscillator_c1 (no [fluid])", osc),
+            ("oscillator_c1 + an 8² fluid of gas", osc_fluid),
+        ],
+        2000,
+        5,
+    );
+    for n in [64, 128] {
+        let cells = format!("fluid.cells=[{n},{n}]");
+        let db = load("dambreak", &[cells.clone()]);
+        let mut text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dambreak.toml"),
+        )
+        .unwrap();
+        // a trapping particle held in the top right corner, far from the liquid
+        text.push_str(
+            "\n[[particles]]\nkind = \"trapping\"\ndiameter = 0.05\ndensity = 1200.0\n\
+             stiffness = 1.0e4\ndamping_ratio = 0.7071068\ncenter = [0.95, 0.95]\n",
+        );
+        let with = case::load_str("dambreak + 1 particle", &text, &[cells.clone()]).unwrap();
+        let visc = load(
+            "dambreak",
+            &[
+                cells.clone(),
+                "fluid.liquid.viscosity=1e-3".into(),
+                "fluid.gas.viscosity=1.8e-5".into(),
+            ],
+        );
+        skip_table(
+            &format!("No particles: no rigid-body world; zero viscosity: no viscous terms (dam break {n}², 100 steps from t = 0)"),
+            vec![
+                ("dambreak", db),
+                ("dambreak + 1 far-away particle", with),
+                ("dambreak, μ = 1e-3 (liquid), 1.8e-5 (gas)", visc),
+            ],
+            100,
+            5,
+        );
+    }
+    // output work: the same run with frames every 1 ms, every 10 ms, and only at the end,
+    // against the bare step loop
+    println!("\nNo output work between frames (dam break 64² to t = 0.3 s, through `run::execute` with the recording, best of 3)\n");
+    println!("| output_interval | frames | steps | run [s] | per step [µs] | recording [s] | ratio (per step) to the bare step loop | cost per frame [ms] |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let bare = load(
+        "dambreak",
+        &["fluid.cells=[64,64]".into(), "time.end=0.3".into()],
+    );
+    let mut loop_best = (f64::INFINITY, 0u64);
+    let dir = std::env::temp_dir().join(format!("study-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let intervals = ["0.3", "0.01", "0.001"];
+    let mut best = vec![(f64::INFINITY, 0u64, 0usize, 0.0); intervals.len()];
+    for _ in 0..3 {
+        let mut sim = Simulation::new(bare.scene.clone());
+        let t0 = Instant::now();
+        while sim.t < 0.3 - 1e-12 {
+            sim.step().expect("step");
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        if wall < loop_best.0 {
+            loop_best = (wall, sim.steps);
+        }
+        for (k, oi) in intervals.iter().enumerate() {
+            let opts = sieveflow::run::RunOptions {
+                case: Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dambreak.toml"),
+                out: Some(dir.join("run.mcap")),
+                summary: None,
+                sets: vec![
+                    "fluid.cells=[64,64]".into(),
+                    "time.end=0.3".into(),
+                    format!("time.output_interval={oi}"),
+                ],
+                quiet: true,
+                progress: false,
+                live: None,
+            };
+            let c = sieveflow::run::load(&opts).expect("case");
+            let flag = std::sync::atomic::AtomicBool::new(false);
+            let (summary, outputs) = sieveflow::run::execute(&opts, c, &flag).expect("run");
+            if outputs.run_seconds < best[k].0 {
+                best[k] = (
+                    outputs.run_seconds,
+                    summary.steps,
+                    summary.frames.len(),
+                    outputs.record_seconds,
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let base = loop_best.0 / loop_best.1 as f64;
+    println!(
+        "| (bare `Simulation::step` loop, no frames) | 0 | {} | {:.3} | {:.1} | – | 1.00 | – |",
+        loop_best.1,
+        loop_best.0,
+        1e6 * base
+    );
+    for (k, oi) in intervals.iter().enumerate() {
+        let (run, steps, frames, rec) = best[k];
+        println!(
+            "| {oi} | {frames} | {steps} | {run:.3} | {:.1} | {rec:.3} | {:.2} | {:.2} |",
+            1e6 * run / steps as f64,
+            run / steps as f64 / base,
+            1e3 * (run - steps as f64 * base) / frames as f64
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // The plot
 
 fn panel(
@@ -428,7 +605,7 @@ fn main() -> ExitCode {
             "--fine" => fine = true,
             "--png" => png = it.next().map(PathBuf::from).unwrap_or(png),
             _ => {
-                eprintln!("usage: study [--only osc|dam|fig3] [--fine] [--png FILE]");
+                eprintln!("usage: study [--only osc|dam|fig3|skip] [--fine] [--png FILE]");
                 return ExitCode::from(2);
             }
         }
@@ -449,6 +626,10 @@ fn main() -> ExitCode {
     }
     if want("fig3") {
         f3 = study_fig3(fine);
+    }
+    if only.as_deref() == Some("skip") {
+        study_skips();
+        return ExitCode::SUCCESS;
     }
 
     if let Some(dir) = png.parent().filter(|d| !d.as_os_str().is_empty()) {
