@@ -67,15 +67,22 @@ impl Level {
         }
     }
 
-    /// (A x)_c = Σ_f a_f (x_c − x_nb).
-    #[inline]
+    /// (A x)_c = Σ_f a_f (x_c − x_nb). The hot loop of the solver: called only with c an
+    /// interior cell of the padded layout, so c ± 1 and c ± stride are in bounds.
+    #[inline(always)]
     fn apply_at(&self, x: &[f64], c: usize) -> f64 {
         let s = self.stride();
-        let xc = x[c];
-        self.aw[c] * (xc - x[c - 1])
-            + self.ae[c] * (xc - x[c + 1])
-            + self.a_s[c] * (xc - x[c - s])
-            + self.an[c] * (xc - x[c + s])
+        debug_assert!(c >= s + 1 && c + s + 1 < x.len() && x.len() == self.aw.len());
+        // SAFETY: every vector of a level has (nx + 2)(ny + 2) entries and c is the padded
+        // index of an interior cell (row 1..=ny, column 1..=nx), so c − s ≥ 1 and
+        // c + s ≤ len − 2: all nine reads are in bounds (checked in debug builds above).
+        unsafe {
+            let xc = *x.get_unchecked(c);
+            *self.aw.get_unchecked(c) * (xc - *x.get_unchecked(c - 1))
+                + *self.ae.get_unchecked(c) * (xc - *x.get_unchecked(c + 1))
+                + *self.a_s.get_unchecked(c) * (xc - *x.get_unchecked(c - s))
+                + *self.an.get_unchecked(c) * (xc - *x.get_unchecked(c + s))
+        }
     }
 
     fn apply(&self, x: &[f64], out: &mut [f64]) {
