@@ -173,3 +173,63 @@ fn liquid_volume_is_conserved_as_a_disk_falls_through_the_surface() {
     assert!(drift_phi < 1e-10, "Σφ drift {drift_phi}");
     assert!(worst < 5e-3, "liquid volume drift {worst}");
 }
+
+/// Σ ρ_f u_f h² over the x-faces: the x-momentum of fluid + solids in the one-fluid model.
+fn grid_momentum_x(f: &sieveflow::fluid::Fluid) -> f64 {
+    let g = *f.grid();
+    let rho = f.mixture_density();
+    let u = f.u_faces();
+    let mut p = 0.0;
+    for j in 0..g.ny {
+        for i in 1..g.nx {
+            p += 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]) * u[g.u(i, j)];
+        }
+    }
+    p * g.cell_area()
+}
+
+#[test]
+fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
+    // No gravity, a liquid-filled box, a disk (σ = 2000) launched at 0.5 m/s. The walls
+    // make ∫u dV = 0 (incompressible, no penetration), so the total momentum of liquid +
+    // disk must be (σ − ρ) V v_p at every instant; the impulsive start gives the disk
+    // v = σ v₀/(σ + C_a ρ) (the liquid takes its added mass along); inviscid, it then
+    // coasts (d'Alembert).
+    let (sigma, rho, v0) = (2000.0, 1000.0, 0.5);
+    let volume = std::f64::consts::PI * 0.05 * 0.05;
+    let ca = (0.25 + 0.0025) / (0.25 - 0.0025);
+    let expected_start = sigma * v0 / (sigma + ca * rho);
+    let mut starts = Vec::new();
+    for n in [64, 128] {
+        let text = scene(n, 1.0, sigma, [0.4, 0.5], 0.1, "");
+        let sets = ["domain.gravity=[0.0, 0.0]", "particles[0].velocity=[0.5, 0.0]"];
+        let loaded = common::load_text(&text, &sets);
+        let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
+        let mut worst_identity: f64 = 0.0;
+        let mut v_first = None;
+        while sim.t < 0.1 - 1e-12 {
+            sim.step().unwrap();
+            let vp = sim.bodies.as_ref().unwrap().state(0).vx;
+            v_first.get_or_insert(vp);
+            let p = grid_momentum_x(sim.fluid.as_ref().unwrap());
+            worst_identity = worst_identity.max((p - (sigma - rho) * volume * vp).abs() / (sigma * volume * v0));
+        }
+        let (v1, v_end) = (v_first.unwrap(), sim.bodies.as_ref().unwrap().state(0).vx);
+        let start_err = (v1 - expected_start).abs() / expected_start;
+        let coast_loss = (v1 - v_end) / v1;
+        eprintln!(
+            "{n}²: start {v1:.4} m/s (theory {expected_start:.4}, {:.1} %), after 0.1 s {v_end:.4} ({:.1} % lost), momentum identity off by ≤ {:.2} % of σVv₀",
+            100.0 * start_err,
+            100.0 * coast_loss,
+            100.0 * worst_identity
+        );
+        starts.push((start_err, coast_loss, worst_identity));
+    }
+    // Measured (docs/validation.md): first order in h, like the added mass; the bounds are
+    // the measured values with ~20 % margin, and each must fall with the grid.
+    let (coarse, fine) = (starts[0], starts[1]);
+    assert!(fine.0 < coarse.0 && fine.0 < 0.03, "impulsive start: {starts:?}");
+    assert!(fine.2 < coarse.2 && fine.2 < 0.04, "momentum identity: {starts:?}");
+    // The blend of the imposed rigid velocity dissipates: a coasting disk slows down.
+    assert!(fine.1 < coarse.1 && fine.1 < 0.13, "coasting loss: {starts:?}");
+}
