@@ -202,7 +202,10 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
     let mut starts = Vec::new();
     for n in [64, 128] {
         let text = scene(n, 1.0, sigma, [0.4, 0.5], 0.1, "");
-        let sets = ["domain.gravity=[0.0, 0.0]", "particles[0].velocity=[0.5, 0.0]"];
+        let sets = [
+            "domain.gravity=[0.0, 0.0]",
+            "particles[0].velocity=[0.5, 0.0]",
+        ];
         let loaded = common::load_text(&text, &sets);
         let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
         let mut worst_identity: f64 = 0.0;
@@ -212,7 +215,8 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
             let vp = sim.bodies.as_ref().unwrap().state(0).vx;
             v_first.get_or_insert(vp);
             let p = grid_momentum_x(sim.fluid.as_ref().unwrap());
-            worst_identity = worst_identity.max((p - (sigma - rho) * volume * vp).abs() / (sigma * volume * v0));
+            worst_identity =
+                worst_identity.max((p - (sigma - rho) * volume * vp).abs() / (sigma * volume * v0));
         }
         let (v1, v_end) = (v_first.unwrap(), sim.bodies.as_ref().unwrap().state(0).vx);
         let start_err = (v1 - expected_start).abs() / expected_start;
@@ -228,8 +232,17 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
     // Measured (docs/validation.md): first order in h, like the added mass; the bounds are
     // the measured values with ~20 % margin, and each must fall with the grid.
     let (coarse, fine) = (starts[0], starts[1]);
-    assert!(fine.0 < coarse.0 && fine.0 < 0.03, "impulsive start: {starts:?}");
-    assert!(fine.2 < coarse.2 && fine.2 < 0.04, "momentum identity: {starts:?}");
+    assert!(
+        fine.0 < coarse.0 && fine.0 < 0.03,
+        "impulsive start: {starts:?}"
+    );
+    assert!(
+        fine.2 < coarse.2 && fine.2 < 0.04,
+        "momentum identity: {starts:?}"
+    );
     // The blend of the imposed rigid velocity dissipates: a coasting disk slows down.
-    assert!(fine.1 < coarse.1 && fine.1 < 0.13, "coasting loss: {starts:?}");
+    assert!(
+        fine.1 < coarse.1 && fine.1 < 0.13,
+        "coasting loss: {starts:?}"
+    );
 }
