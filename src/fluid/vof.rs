@@ -14,6 +14,16 @@ use super::grid::Grid;
 /// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
 const UNIFORM: f64 = 1e-12;
 
+/// The two components of a normalised normal, smaller first (m1 ≤ m2, m1 + m2 = 1).
+#[inline]
+fn sorted_components(p: f64, q: f64) -> (f64, f64) {
+    if p < q {
+        (p, q)
+    } else {
+        (q, p)
+    }
+}
+
 /// Area fraction of the unit square where n_x x + n_y y ≤ α (any signs of n).
 /// Scardovelli & Zaleski (2000), 2D forms.
 pub fn unit_area(nx: f64, ny: f64, alpha: f64) -> f64 {
@@ -31,14 +41,7 @@ pub fn unit_area(nx: f64, ny: f64, alpha: f64) -> f64 {
     if a >= 1.0 {
         return 1.0;
     }
-    let (m1, m2) = {
-        let (p, q) = (mx / s, my / s);
-        if p < q {
-            (p, q)
-        } else {
-            (q, p)
-        }
-    };
+    let (m1, m2) = sorted_components(mx / s, my / s);
     if a < m1 {
         a * a / (2.0 * m1 * m2)
     } else if a <= m2 {
@@ -53,14 +56,7 @@ pub fn unit_area(nx: f64, ny: f64, alpha: f64) -> f64 {
 pub fn line_constant(nx: f64, ny: f64, phi: f64) -> f64 {
     let (mx, my) = (nx.abs(), ny.abs());
     let s = mx + my;
-    let (m1, m2) = {
-        let (p, q) = (mx / s, my / s);
-        if p < q {
-            (p, q)
-        } else {
-            (q, p)
-        }
-    };
+    let (m1, m2) = sorted_components(mx / s, my / s);
     let v1 = 0.5 * m1 / m2;
     let a = if phi < v1 {
         (2.0 * m1 * m2 * phi).sqrt()
