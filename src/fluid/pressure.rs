@@ -259,7 +259,9 @@ impl Pressure {
 
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
     /// The mean of rhs is removed first (closed box: compatibility). Returns iterations.
-    pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
+    /// The residual target is `tolerance × max(‖rhs‖₂, scale)`: relative to this
+    /// right-hand side, or to a larger one given as `scale`. Returns the CG iterations.
+    pub fn solve(&mut self, rhs: &[f64], p: &mut [f64], scale: Option<f64>) -> usize {
         let (nx, ny) = (self.levels[0].nx, self.levels[0].ny);
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         // Work in the padded layout of level 0: ghosts stay zero in every vector.
@@ -283,7 +285,7 @@ impl Pressure {
                 .iter()
                 .fold(0.0f64, |a, &d| if d > 0.0 { a.max(1.0 / d) } else { a });
         let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
-        let target = (self.tolerance * norm_b).max(1e-15 * amax * pmax);
+        let target = (self.tolerance * scale.unwrap_or(0.0).max(norm_b)).max(1e-15 * amax * pmax);
         let mut it = 0;
         if rr > target {
             self.precondition();
@@ -365,7 +367,7 @@ mod tests {
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         rhs.iter_mut().for_each(|x| *x -= mean);
         let mut x = vec![0.0; nx * ny];
-        let it = p.solve(&rhs, &mut x);
+        let it = p.solve(&rhs, &mut x, None);
         assert!(p.last_residual <= 1e-10, "residual {}", p.last_residual);
         assert!(it < 40, "{it} iterations");
     }
