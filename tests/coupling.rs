@@ -163,16 +163,25 @@ fn liquid_volume_is_conserved_as_a_disk_falls_through_the_surface() {
         // The liquid outside the solid, Σ φ (1 − α): the liquid that wets the solid part of
         // the disk's cut cells is hidden from it, a ring one cell wide: first order in h.
         let v0 = frames[0].liquid_volume.unwrap();
-        let worst = frames.iter().map(|f| (f.liquid_volume.unwrap() - v0).abs() / v0).fold(0.0, f64::max);
+        let worst = frames
+            .iter()
+            .map(|f| (f.liquid_volume.unwrap() - v0).abs() / v0)
+            .fold(0.0, f64::max);
         let y_end = frames.last().unwrap().particles[0].y;
         eprintln!("{n}², falling disk (to y = {y_end:.3}): Σφ drift {drift_phi:.2e}, liquid volume drift {worst:.2e}");
-        assert!(y_end < 0.3, "the disk should have crossed the surface (y = {y_end})");
+        assert!(
+            y_end < 0.3,
+            "the disk should have crossed the surface (y = {y_end})"
+        );
         assert!(drift_phi < 1e-10, "Σφ drift {drift_phi}");
         drifts.push(worst);
     }
     // measured 3.35e-3 (32²), 1.68e-3 (64²), 8.5e-4 (128²): halves with h
     let order = (drifts[0] / drifts[1]).log2();
-    assert!((0.7..1.5).contains(&order), "drift {drifts:?}: order {order}");
+    assert!(
+        (0.7..1.5).contains(&order),
+        "drift {drifts:?}: order {order}"
+    );
     assert!(drifts[1] < 2.5e-3, "64² liquid volume drift {}", drifts[1]);
 }
 

@@ -56,6 +56,10 @@ pub struct Momentum {
     /// Density of each u- and v-control volume before the step (mean of its two cells).
     rho_u: Vec<f64>,
     rho_v: Vec<f64>,
+    /// Momentum fluxes, each face of a control volume computed once: at cell centres
+    /// (nx·ny) and at cell corners ((nx+1)·(ny+1); zero on the walls).
+    flux_a: Vec<f64>,
+    flux_b: Vec<f64>,
 }
 
 impl Momentum {
@@ -67,6 +71,8 @@ impl Momentum {
             v_new: vec![0.0; g.v_faces()],
             rho_u: vec![0.0; g.u_faces()],
             rho_v: vec![0.0; g.v_faces()],
+            flux_a: vec![0.0; g.cells()],
+            flux_b: vec![0.0; (g.nx + 1) * (g.ny + 1)],
         }
     }
 
@@ -97,7 +103,6 @@ impl Momentum {
             let sigma = v[f] * k;
             self.mass_y[f] = rho_liquid * liquid_flux_y[f] + rho_gas * (sigma - liquid_flux_y[f]);
         }
-        let clamp_i = |i: isize, n: usize| i.clamp(0, n as isize) as usize;
         for j in 0..ny {
             for i in 0..=nx {
                 let (a, b) = (i.saturating_sub(1), i.min(nx - 1));
@@ -111,78 +116,88 @@ impl Momentum {
             }
         }
 
-        // u control volumes: interior faces i = 1..nx-1, spanning cells i-1 and i.
+        let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
+        let stride = nx + 1;
+
+        // u control volumes (interior faces i = 1..nx-1, spanning cells i-1 and i).
+        // x-fluxes at cell centres, each computed once and shared by its two neighbours.
+        for j in 0..ny {
+            for c in 0..nx {
+                let m = 0.5 * (self.mass_x[g.u(c, j)] + self.mass_x[g.u(c + 1, j)]);
+                let uf = |a: isize| u[g.u(ci(a, nx), j)];
+                let rf = |a: isize| self.rho_u[g.u(ci(a, nx), j)];
+                let (c0, c1) = (c as isize, c as isize + 1);
+                let val = if m >= 0.0 {
+                    face_value(uf(c0 - 1), uf(c0), uf(c1), rf(c0), rf(c1))
+                } else {
+                    face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0))
+                };
+                self.flux_a[g.c(c, j)] = m * val;
+            }
+        }
+        // y-fluxes at the corners (i, row); zero on the floor and lid
+        for row in 1..ny {
+            for i in 1..nx {
+                let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
+                let uc = |b: isize| u[g.u(i, ci(b, ny - 1))];
+                let rc = |b: isize| self.rho_u[g.u(i, ci(b, ny - 1))];
+                let (r0, r1) = (row as isize - 1, row as isize);
+                let val = if m >= 0.0 {
+                    face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1))
+                } else {
+                    face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0))
+                };
+                self.flux_b[row * stride + i] = m * val;
+            }
+        }
         self.u_new.copy_from_slice(u);
         for j in 0..ny {
             for i in 1..nx {
-                let uf = |a: isize| u[g.u(clamp_i(a, nx), j)];
-                // x-fluxes at the centres of cells i-1 (west) and i (east)
-                let mut out = 0.0;
-                for (cell, sign) in [(i - 1, -1.0), (i, 1.0)] {
-                    let m = 0.5 * (self.mass_x[g.u(cell, j)] + self.mass_x[g.u(cell + 1, j)]);
-                    let (c0, c1) = (cell as isize, cell as isize + 1);
-                    let rf = |a: isize| self.rho_u[g.u(clamp_i(a, nx), j)];
-                    let val = if m >= 0.0 {
-                        face_value(uf(c0 - 1), uf(c0), uf(c1), rf(c0), rf(c1))
-                    } else {
-                        face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0))
-                    };
-                    out += sign * m * val;
-                }
-                // y-fluxes at the corners (i, j) and (i, j+1); zero on the floor and lid
-                for (row, sign) in [(j, -1.0), (j + 1, 1.0)] {
-                    if row == 0 || row == ny {
-                        continue;
-                    }
-                    let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
-                    let uc = |b: isize| u[g.u(i, b.clamp(0, ny as isize - 1) as usize)];
-                    let (r0, r1) = (row as isize - 1, row as isize);
-                    let rc = |b: isize| self.rho_u[g.u(i, b.clamp(0, ny as isize - 1) as usize)];
-                    let val = if m >= 0.0 {
-                        face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1))
-                    } else {
-                        face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0))
-                    };
-                    out += sign * m * val;
-                }
+                let out = self.flux_a[g.c(i, j)] - self.flux_a[g.c(i - 1, j)]
+                    + self.flux_b[(j + 1) * stride + i]
+                    - self.flux_b[j * stride + i];
                 let m_old = 0.5 * (rho_old[g.c(i - 1, j)] + rho_old[g.c(i, j)]);
                 let m_new = 0.5 * (rho_new[g.c(i - 1, j)] + rho_new[g.c(i, j)]);
                 self.u_new[g.u(i, j)] = (m_old * u[g.u(i, j)] - out) / m_new;
             }
         }
 
-        // v control volumes: interior faces j = 1..ny-1, spanning cells j-1 and j.
+        // v control volumes (interior faces j = 1..ny-1, spanning cells j-1 and j).
+        for c in 0..ny {
+            for i in 0..nx {
+                let m = 0.5 * (self.mass_y[g.v(i, c)] + self.mass_y[g.v(i, c + 1)]);
+                let vf = |b: isize| v[g.v(i, ci(b, ny))];
+                let rf = |b: isize| self.rho_v[g.v(i, ci(b, ny))];
+                let (c0, c1) = (c as isize, c as isize + 1);
+                let val = if m >= 0.0 {
+                    face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1))
+                } else {
+                    face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0))
+                };
+                self.flux_a[g.c(i, c)] = m * val;
+            }
+        }
+        // x-fluxes at the corners (col, j); zero on the side walls
+        for j in 1..ny {
+            for col in 1..nx {
+                let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
+                let vc = |a: isize| v[g.v(ci(a, nx - 1), j)];
+                let rc = |a: isize| self.rho_v[g.v(ci(a, nx - 1), j)];
+                let (c0, c1) = (col as isize - 1, col as isize);
+                let val = if m >= 0.0 {
+                    face_value(vc(c0 - 1), vc(c0), vc(c1), rc(c0), rc(c1))
+                } else {
+                    face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0))
+                };
+                self.flux_b[j * stride + col] = m * val;
+            }
+        }
         self.v_new.copy_from_slice(v);
         for j in 1..ny {
             for i in 0..nx {
-                let vf = |b: isize| v[g.v(i, clamp_i(b, ny))];
-                let mut out = 0.0;
-                for (cell, sign) in [(j - 1, -1.0), (j, 1.0)] {
-                    let m = 0.5 * (self.mass_y[g.v(i, cell)] + self.mass_y[g.v(i, cell + 1)]);
-                    let (c0, c1) = (cell as isize, cell as isize + 1);
-                    let rf = |b: isize| self.rho_v[g.v(i, clamp_i(b, ny))];
-                    let val = if m >= 0.0 {
-                        face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1))
-                    } else {
-                        face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0))
-                    };
-                    out += sign * m * val;
-                }
-                for (col, sign) in [(i, -1.0), (i + 1, 1.0)] {
-                    if col == 0 || col == nx {
-                        continue;
-                    }
-                    let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
-                    let vc = |a: isize| v[g.v(a.clamp(0, nx as isize - 1) as usize, j)];
-                    let (c0, c1) = (col as isize - 1, col as isize);
-                    let rc = |a: isize| self.rho_v[g.v(a.clamp(0, nx as isize - 1) as usize, j)];
-                    let val = if m >= 0.0 {
-                        face_value(vc(c0 - 1), vc(c0), vc(c1), rc(c0), rc(c1))
-                    } else {
-                        face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0))
-                    };
-                    out += sign * m * val;
-                }
+                let out = self.flux_a[g.c(i, j)] - self.flux_a[g.c(i, j - 1)]
+                    + self.flux_b[j * stride + i + 1]
+                    - self.flux_b[j * stride + i];
                 let m_old = 0.5 * (rho_old[g.c(i, j - 1)] + rho_old[g.c(i, j)]);
                 let m_new = 0.5 * (rho_new[g.c(i, j - 1)] + rho_new[g.c(i, j)]);
                 self.v_new[g.v(i, j)] = (m_old * v[g.v(i, j)] - out) / m_new;
