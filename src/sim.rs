@@ -21,8 +21,9 @@ pub enum Stop {
     Interrupted,
 }
 
-/// A fluid speed beyond this is taken as a blow-up [m/s] (the dam-break surge is 3.5 m/s).
-pub const FLUID_SPEED_LIMIT: f64 = 1.0e3;
+/// A fluid or particle speed beyond this is taken as a blow-up [m/s] (the dam-break surge
+/// is 3.5 m/s; rapier caps a body's speed here, so beyond it motion is no longer physics).
+pub const SPEED_LIMIT: f64 = 1.0e3;
 
 pub struct Simulation {
     pub scene: Scene,
@@ -152,7 +153,7 @@ impl Simulation {
         if let Some(why) = self
             .fluid
             .as_ref()
-            .and_then(|f| f.diagnose(FLUID_SPEED_LIMIT))
+            .and_then(|f| f.diagnose(SPEED_LIMIT))
         {
             return Err(Stop::Failed(format!(
                 "{why} at t = {:.6} s (step {})",
@@ -170,6 +171,13 @@ impl Simulation {
                 return Err(Stop::Failed(format!(
                     "particle {i}: non-finite state (x, y, vx, vy, angle, omega) = {values:?} at t = {:.6} s",
                     self.t
+                )));
+            }
+            let speed = (s.vx * s.vx + s.vy * s.vy).sqrt();
+            if speed > SPEED_LIMIT {
+                return Err(Stop::Failed(format!(
+                    "particle {i}: speed {speed:e} m/s exceeds {SPEED_LIMIT} m/s at t = {:.6} s, centre ({:.6}, {:.6}) m",
+                    self.t, s.x, s.y
                 )));
             }
             let r = self.scene.particles[i].radius();

@@ -141,8 +141,9 @@ impl Bodies {
         let ip = &mut world.integration_parameters;
         // rapier's tolerances scale with length_unit: slop 0.005, prediction 0.02 of a disk.
         ip.length_unit = length_unit;
-        // Its per-substep speed cap is normalized × length_unit: lift it to 1000 m/s.
-        ip.normalized_max_linear_velocity = 1000.0 / length_unit;
+        // Its per-substep speed cap is normalized × length_unit: lift it above the speed at
+        // which sim.rs stops a run as unstable, so a runaway body is diagnosed, not clipped.
+        ip.normalized_max_linear_velocity = 2.0 * crate::sim::SPEED_LIMIT / length_unit;
         ip.num_solver_iterations = scene.solver.rapier_substeps;
         // Its contacts are soft constraints, a spring k = m_eff (2π f)² (docs/validation.md,
         // "Contact models"): the static overlap under a load F is F/(m_eff (2π f)²).
