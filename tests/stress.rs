@@ -551,11 +551,10 @@ fn gas_speed_stays_physical_at_density_ratio_10000() {
 }
 
 #[test]
-#[ignore = "fails: a disk thrown at 1e300 m/s is not diagnosed: without fluid it ends at rest half inside \
-            the left wall (x = -1e-4 m after step 1: the hand-off x_end - v dt cancels; rapier caps the speed \
-            at 1000 m/s); with fluid its momentum vanishes in the first step (dt = 9e-303 s). \
-            No particle speed limit in Simulation::check (src/sim.rs)"]
 fn an_absurd_particle_speed_stops_the_run_with_a_diagnosis() {
+    // 1e300 m/s: without the check, one step of the hand-off x_end − v Δt would cancel the
+    // position (the disk came out at rest half inside the left wall) and, with a fluid, the
+    // first step (Δt = 9e-303 s) swallowed its momentum. The run must refuse to go on.
     let no_fluid = "[domain]\nsize = [1.0, 1.0]\n[time]\nend = 0.01\noutput_interval = 1e-3\n\
                     [[particles]]\nkind = \"moving\"\ndiameter = 0.1\ndensity = 1200.0\n\
                     center = [0.5, 0.5]\nvelocity = [1e300, 0.0]\n";
@@ -565,10 +564,18 @@ fn an_absurd_particle_speed_stops_the_run_with_a_diagnosis() {
     );
     for text in [no_fluid.to_string(), fluid] {
         let c = common::load_text(&text, &[]);
-        let (sim, _st, r) = run_checked(&c, |_| {});
+        let mut sim = Simulation::new(c.scene.clone());
+        let mut frames = common::Frames(Vec::new());
+        let r = sim.run(&mut frames, &std::sync::atomic::AtomicBool::new(false));
         let s = sim.bodies.as_ref().unwrap().state(0);
         match r {
-            Err(Stop::Failed(why)) => assert!(why.contains("particle 0"), "{why}"),
+            Err(Stop::Failed(why)) => {
+                eprintln!("{why}");
+                assert!(
+                    why.contains("particle 0: speed") && why.contains("t = 0.000000 s"),
+                    "{why}"
+                );
+            }
             other => panic!(
                 "the run went on ({other:?}) with the disk at ({}, {}) m moving at ({}, {}) m/s",
                 s.x, s.y, s.vx, s.vy
@@ -797,14 +804,17 @@ friction = 0.3
         &["fluid velocity u = ", "on the x-face (", "(step "],
     );
     assert!(s["frames"].as_array().unwrap().len() >= 5);
-    // Without fluid the same absurd state is a particle's: a spring energy that overflows.
-    let oscillator = std::fs::read_to_string(common::case_path("oscillator_c1")).unwrap();
-    provoke(
-        "overflow",
-        &oscillator,
-        &["particles[0].velocity=[1e300, 0.0]"],
-        &["particle 0: non-finite state"],
+    // Without fluid the same spring drives the particle itself past the limit.
+    let no_fluid = text.replace("[fluid]", "[unused]");
+    let no_fluid: String = no_fluid.split("[unused]").next().unwrap().to_string()
+        + &text[text.find("[[particles]]").unwrap()..];
+    let s = provoke(
+        "particle",
+        &no_fluid,
+        &[],
+        &["particle 0: speed ", "exceeds 1000 m/s", "centre ("],
     );
+    assert!(s["frames"].as_array().unwrap().len() >= 5);
 }
 
 // ---------------------------------------------------------------------------------------------
