@@ -523,31 +523,33 @@ fn where_fastest(sim: &Simulation) -> (f64, usize, usize, f64, f64) {
 }
 
 #[test]
-#[ignore = "fails: at 10000:1 the gas above the collapsing column spikes to 24 m/s at t = 0.266 s \
-            (64², cell (28, 13); 128², cell (55, 26)), before the wall impact (src/fluid)"]
+#[ignore = "fails: at 10000:1 the gas above the collapsing column spikes to 24.6 m/s before the wall \
+            impact (64²: t = 0.272 s, cell (27, 13); 128²: t = 0.233 s, cell (47, 34)) (src/fluid)"]
 fn gas_speed_stays_physical_at_density_ratio_10000() {
     // The dam break without particles, gas 0.1 kg/m³; the surge is 3.4 m/s at t = 0.3 s.
+    let mut worst = Vec::new();
     for n in [64, 128] {
         let cells = format!("fluid.cells=[{n},{n}]");
         let c = common::load(
             "dambreak",
             &[&cells, "fluid.gas.density=0.1", "time.end=0.3"],
         );
-        let mut worst = (0.0, 0.0, 0, 0, 0.0, 0.0);
+        let mut w = (0.0, 0.0, 0, 0, 0.0, 0.0);
         let (_sim, _st, r) = run_checked(&c, |sim| {
-            let w = where_fastest(sim);
-            if w.0 > worst.0 {
-                worst = (w.0, sim.t, w.1, w.2, w.3, w.4);
+            let f = where_fastest(sim);
+            if f.0 > w.0 {
+                w = (f.0, sim.t, f.1, f.2, f.3, f.4);
             }
         });
         r.unwrap();
-        let (speed, t, i, j, phi, _) = worst;
+        let (speed, t, i, j, phi, _) = w;
         eprintln!("{n}²: largest speed {speed:.2} m/s at t = {t:.4} s in cell ({i}, {j}), phi = {phi:.2e}");
-        assert!(
-            speed < 10.0,
-            "{n}²: {speed:.2} m/s at t = {t:.4} s in cell ({i}, {j}) (phi = {phi:.2e})"
-        );
+        worst.push((n, speed, t, i, j));
     }
+    assert!(
+        worst.iter().all(|w| w.1 < 10.0),
+        "(grid, speed, t, i, j): {worst:?}"
+    );
 }
 
 #[test]
@@ -1031,7 +1033,7 @@ proptest! {
 // Long runs (`cargo test --release --test stress -- --ignored --nocapture`)
 
 #[test]
-#[ignore = "long: 10 s of sloshing at 64² (about 30 s)"]
+#[ignore = "long: 10 s of sloshing at 64² (about 20 s)"]
 fn ten_seconds_of_sloshing_with_particles() {
     let text = r#"
 title = "sloshing: a step of liquid collapses and sloshes between the walls, with 3 disks"
@@ -1112,7 +1114,8 @@ friction = 0.3
         st.max_displacement
     );
     r.unwrap_or_else(|e| panic!("{e:?}"));
-    assert!((sim.t - 10.0).abs() < 1e-9);
+    // stepped without `run`, the last step is not shortened to land on the end time
+    assert!(sim.t >= 10.0 - 1e-12 && sim.t < 10.0 + c.scene.max_dt);
     assert!(st.phi_drift < 1e-10);
     assert!(st.pair_overlap < RAPIER_ALLOWED && st.wall_overlap < 2.0 * RAPIER_ALLOWED);
     // The collapse of the step hits the right wall at t ≈ 0.4 s and the gas squeezed there
@@ -1168,14 +1171,14 @@ fn dam_break_max_speed(n: usize) {
 }
 
 #[test]
-#[ignore = "long, and fails today: the dam break at 128² to t = 1 s (≈ 40 s) reaches 25.9 m/s in the gas \
-            after the wall impact (t = 0.976 s, cell (15, 20); issue 7 asks < 10 m/s)"]
+#[ignore = "long, and fails today: the dam break at 128² to t = 1 s (15 s) reaches 25.6 m/s in the gas \
+            after the wall impact (t = 0.687 s, cell (0, 117); issue 7 asks < 10 m/s)"]
 fn dam_break_max_speed_stays_below_10_m_s_at_128() {
     dam_break_max_speed(128);
 }
 
 #[test]
-#[ignore = "long (minutes), and fails today like 128²"]
+#[ignore = "long (4.5 minutes), and fails today: 43.8 m/s in the gas at t = 0.933 s, cell (15, 30)"]
 fn dam_break_max_speed_stays_below_10_m_s_at_256() {
     dam_break_max_speed(256);
 }

@@ -10,7 +10,7 @@
 //!     gate delay 0.175) and against the finest grid (the front x(t) up to t = 0.3 s, and the
 //!     liquid fraction at t = 0.3 s averaged onto the coarse grid), against wall time;
 //! (c) fig3 (`cases/fig3.toml`) at 32², 48², 64² (and 128² with `--fine`) with two time-step
-//!     settings, the default (`fluid.cfl` 0.3, `time.max_dt` 1 ms) and half of both (the
+//!     settings, the defaults (`fluid.cfl` = `fluid::DEFAULT_CFL`, `time.max_dt` 1 ms) and half of both (the
 //!     step is the smaller of the two limits, so halving the CFL number alone would not
 //!     change it where max_dt rules), with each contact model, to t = 0.35 s: the particle
 //!     positions against the finest grid at the half step (of the same model), and the
@@ -236,11 +236,25 @@ struct Fig3Run {
     liquid_downstream: f64,
 }
 
+/// (CFL number, max_dt [s]) of a time-step setting: the defaults, or half of both.
+fn step_setting(setting: &str) -> (f64, f64) {
+    let (cfl, dt) = (
+        sieveflow::fluid::DEFAULT_CFL,
+        sieveflow::case::DEFAULT_MAX_DT,
+    );
+    match setting {
+        "default" => (cfl, dt),
+        _ => (0.5 * cfl, 0.5 * dt),
+    }
+}
+
+fn setting_label(setting: &str) -> String {
+    let (cfl, dt) = step_setting(setting);
+    format!("cfl {cfl}, max_dt {} ms", dt * 1e3)
+}
+
 fn fig3(n: usize, model: &'static str, setting: &'static str) -> Fig3Run {
-    let (cfl, max_dt) = match setting {
-        "default" => (0.3, 1e-3),
-        _ => (0.15, 5e-4),
-    };
+    let (cfl, max_dt) = step_setting(setting);
     let c = load(
         "fig3",
         &[
@@ -302,10 +316,7 @@ fn study_fig3(fine: bool) -> Vec<Point> {
                 .collect();
             let max = dists.iter().cloned().fold(0.0, f64::max);
             let mean = dists.iter().sum::<f64>() / dists.len() as f64;
-            let setting = match run.setting {
-                "default" => "cfl 0.3, max_dt 1 ms",
-                _ => "cfl 0.15, max_dt 0.5 ms",
-            };
+            let setting = setting_label(run.setting);
             let is_ref = std::ptr::eq(run, reference);
             println!(
                 "| {}² | {setting} | {} | {:.2} | {} | {} of 4 | {:.4} ({:+.1} %) |",
@@ -674,14 +685,26 @@ fn main() -> ExitCode {
             "(c) fig3 at 0.35 s vs the finest run",
             "max particle position error / d",
             &[
-                ("rapier, cfl 0.3, 1 ms", &groups[0], RGBColor(31, 119, 180)),
                 (
-                    "rapier, cfl 0.15, 0.5 ms",
+                    &format!("rapier, {}", setting_label("default")),
+                    &groups[0],
+                    RGBColor(31, 119, 180),
+                ),
+                (
+                    &format!("rapier, {}", setting_label("half")),
                     &groups[1],
                     RGBColor(255, 127, 14),
                 ),
-                ("DEM, cfl 0.3, 1 ms", &groups[2], RGBColor(44, 160, 44)),
-                ("DEM, cfl 0.15, 0.5 ms", &groups[3], RGBColor(148, 103, 189)),
+                (
+                    &format!("DEM, {}", setting_label("default")),
+                    &groups[2],
+                    RGBColor(44, 160, 44),
+                ),
+                (
+                    &format!("DEM, {}", setting_label("half")),
+                    &groups[3],
+                    RGBColor(148, 103, 189),
+                ),
             ],
         )?;
         root.present().map_err(|e| format!("{e:?}"))
