@@ -432,7 +432,7 @@ fn stiff_springs_up_to_1e7_in_the_fig2_scene_stay_bounded() {
         );
         r.unwrap_or_else(|e| panic!("k = {k}: {e:?}"));
         // The displacement scales as 1/k: k·d_max is the largest spring force, set by the
-        // surge's push on the lowest disk (measured 515, 690 and 1065 N/m; twice the static
+        // surge's push on the lowest disk (measured 513, 657 and 1228 N/m; about twice the damped
         // value for the undamped spring, which can overshoot).
         assert!(
             kf * st.max_displacement < 2000.0,
@@ -967,12 +967,13 @@ fn scene_text(s: &RandomScene, end: f64) -> String {
     t
 }
 
-/// Overlap each contact model allows in these scenes (the largest measured over 300 random
-/// scenes: rapier 0.007 (r1 + r2) between disks, 0.033 r at a wall; the DEM 0.0014 and
-/// 0.0074 r; docs/validation.md "Stability under stress"): rapier's impact overlap is at most one
-/// step's approach v_n Δt (≤ 7 m/s × 1 ms against r1 + r2 ≥ 0.06 m) plus its soft contact's
-/// static F/(m_eff (2π·30 Hz)²) ≈ 0.55 mm per disk weight; the DEM's ≤ 1 % d at its
-/// reference speed (√2 % head-on).
+/// Overlap each contact model allows in these scenes. Measured, the largest over 600 random
+/// scenes (two runs of 300, `PROPTEST_CASES=300 STRESS_VERBOSE=1`): rapier 0.007 (r1 + r2)
+/// between disks and 0.033 r at a wall; the DEM 0.0019 and 0.0074 r (docs/validation.md,
+/// "Stability under stress"). Allowed: rapier's impact overlap is at most one step's approach
+/// v_n Δt (≤ 7 m/s × 1 ms against r1 + r2 ≥ 0.06 m) plus its soft contact's static
+/// F/(m_eff (2π·30 Hz)²) ≈ 0.55 mm per disk weight; the DEM's ≤ 1 % d at its reference
+/// speed (√2 % head-on).
 const RAPIER_ALLOWED: f64 = 0.1;
 const DEM_ALLOWED: f64 = 0.03;
 
@@ -996,7 +997,7 @@ fn check_random_scene(s: &RandomScene) -> Result<Stats, TestCaseError> {
         return Err(why(format!("phi out of [0, 1]: {phi_range:?}")));
     }
     // Not a physical bound: a falling liquid box drives the gas through gaps a cell wide
-    // (measured up to 24 m/s over 300 scenes); a blow-up would pass it in a step or two.
+    // (measured up to 24 m/s over 600 scenes); a blow-up would pass it in a step or two.
     if st.max_speed > 100.0 {
         return Err(why(format!("fluid speed {} m/s", st.max_speed)));
     }
