@@ -150,11 +150,7 @@ impl Simulation {
 
     /// Stops a run that went unstable, naming what, where and when.
     fn check(&mut self) -> Result<(), Stop> {
-        if let Some(why) = self
-            .fluid
-            .as_ref()
-            .and_then(|f| f.diagnose(SPEED_LIMIT))
-        {
+        if let Some(why) = self.fluid.as_ref().and_then(|f| f.diagnose(SPEED_LIMIT)) {
             return Err(Stop::Failed(format!(
                 "{why} at t = {:.6} s (step {})",
                 self.t, self.steps
@@ -295,10 +291,12 @@ impl Simulation {
     pub fn run(&mut self, sink: &mut dyn FrameSink, interrupt: &AtomicBool) -> Result<(), Stop> {
         let frames = self.frame_count();
         if self.next_frame == 0 {
-            self.check()?;
+            // The initial state passed validation: record it, then judge it, so even a run
+            // stopped at t = 0 (an absurd initial speed) leaves the frame it started from.
             let f = self.frame();
             sink.frame(self, &f);
             self.next_frame = 1;
+            self.check()?;
         }
         while self.next_frame < frames {
             if interrupt.load(Ordering::Relaxed) {

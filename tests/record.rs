@@ -544,7 +544,8 @@ fn a_failed_run_leaves_a_finished_recording() {
     let dir = scratch("failed");
     let out = dir.join("failed.mcap");
     let case_path = case("oscillator_c4.toml");
-    // A velocity that overflows the first step: the run stops on a non-finite state.
+    // An absurd initial velocity: the run records its initial frame, then stops with a
+    // diagnosis naming the particle (its speed, beyond sim::SPEED_LIMIT).
     let o = run(&[
         case_path.to_str().unwrap(),
         "--set",
@@ -555,11 +556,14 @@ fn a_failed_run_leaves_a_finished_recording() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("non-finite"), "{stderr}");
+    assert!(
+        stderr.contains("particle 0") && stderr.contains("m/s"),
+        "{stderr}"
+    );
     let r = read(&out);
     let times = check_common(&r, &case_path, "failed");
     assert_eq!(times, vec![0], "the frames before the failure: t = 0 only");
-    assert!(r.metadata["sieveflow.run"]["failure"].contains("non-finite"));
+    assert!(r.metadata["sieveflow.run"]["failure"].contains("particle 0"));
     assert_no_temp_files(&dir);
 }
 
