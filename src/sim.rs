@@ -169,7 +169,7 @@ impl Simulation {
                     self.t
                 )));
             }
-            let speed = (s.vx * s.vx + s.vy * s.vy).sqrt();
+            let speed = s.vx.hypot(s.vy); // no overflow to inf for huge components
             if speed > SPEED_LIMIT {
                 return Err(Stop::Failed(format!(
                     "particle {i}: speed {speed:e} m/s exceeds {SPEED_LIMIT} m/s at t = {:.6} s, centre ({:.6}, {:.6}) m",
