@@ -9,19 +9,13 @@
 //! frame every step. The table it prints is kept in docs/validation.md ("Section 3
 //! oscillator").
 
+use sieveflow::bodies::spring::damped_oscillator_exact;
 use sieveflow::case;
 use sieveflow::sim::{FrameSink, Simulation};
 use sieveflow::summary::Frame;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
-
-/// r(t) of method.md for r_0 = 0, released at rest from r(0) (signed displacement).
-fn exact(r0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
-    let wd = omega * (1.0 - zeta * zeta).sqrt();
-    r0 * (-zeta * omega * t).exp()
-        * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
-}
 
 struct MaxError {
     anchor: [f64; 2],
@@ -35,7 +29,7 @@ impl FrameSink for MaxError {
     fn frame(&mut self, _sim: &Simulation, f: &Frame) {
         let p = &f.particles[0];
         let r0 = self.start[0] - self.anchor[0];
-        let ex = exact(r0, self.omega, self.zeta, f.t);
+        let ex = damped_oscillator_exact(r0, self.omega, self.zeta, f.t);
         let e = ((p.x - self.anchor[0] - ex).powi(2) + (p.y - self.anchor[1]).powi(2)).sqrt();
         self.max = self.max.max(e / r0);
     }

@@ -14,6 +14,7 @@ use foxglove::messages::Grid;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use prost::Message;
+use sieveflow::bodies::spring::damped_oscillator_exact;
 use sieveflow::case::{Kind, Scene};
 use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded::{self, Metrics};
@@ -428,21 +429,6 @@ fn sig4(x: f64) -> String {
     format!("{x:.decimals$}")
 }
 
-/// The analytical displacement of a linear damped oscillator released from rest at u0.
-fn analytical(u0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
-    if zeta < 1.0 - 1e-9 {
-        let wd = omega * (1.0 - zeta * zeta).sqrt();
-        u0 * (-zeta * omega * t).exp()
-            * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
-    } else if zeta <= 1.0 + 1e-9 {
-        u0 * (-omega * t).exp() * (1.0 + omega * t)
-    } else {
-        let s = (zeta * zeta - 1.0).sqrt();
-        let (r1, r2) = (-omega * (zeta - s), -omega * (zeta + s));
-        u0 * (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1)
-    }
-}
-
 fn oscillator(
     mcap: &Path,
     id: usize,
@@ -506,7 +492,7 @@ fn oscillator(
     let t_end = u.last().unwrap().0.max(1e-9);
     let err: Vec<(f64, f64)> = u
         .iter()
-        .map(|&(t, v)| (t, v - analytical(u0, omega, zeta, t)))
+        .map(|&(t, v)| (t, v - damped_oscillator_exact(u0, omega, zeta, t)))
         .collect();
     let max_err = err.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
 
@@ -586,7 +572,7 @@ fn draw_displacement(
         .draw_series(LineSeries::new(
             (0..=n).map(|k| {
                 let t = t_end * k as f64 / n as f64;
-                (t, analytical(u0, omega, zeta, t))
+                (t, damped_oscillator_exact(u0, omega, zeta, t))
             }),
             BLACK.stroke_width(2),
         ))?

@@ -25,6 +25,7 @@
 //! time, log–log, one panel per study, into a PNG (default `out/study.png`).
 
 use plotters::prelude::*;
+use sieveflow::bodies::spring::damped_oscillator_exact;
 use sieveflow::case::{self, LoadedCase};
 use sieveflow::sim::Simulation;
 use sieveflow::validation::{martin_moyce_front_error, GATE_DELAY_T};
@@ -49,12 +50,6 @@ struct Point {
 // ---------------------------------------------------------------------------------------------
 // (a) the oscillator
 
-fn exact(r0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
-    let wd = omega * (1.0 - zeta * zeta).sqrt();
-    r0 * (-zeta * omega * t).exp()
-        * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
-}
-
 fn oscillator(name: &str, dt: f64) -> (f64, f64, u64) {
     let c = load(name, &[format!("time.max_dt={dt:e}")]);
     let p = c.scene.particles[0].clone();
@@ -74,7 +69,7 @@ fn oscillator(name: &str, dt: f64) -> (f64, f64, u64) {
             sim.step().expect("oscillator step");
             wall += t0.elapsed().as_secs_f64();
             let q = sim.bodies.as_ref().unwrap().state(0);
-            let ex = exact(r0, omega, zeta, sim.t);
+            let ex = damped_oscillator_exact(r0, omega, zeta, sim.t);
             max = max.max(((q.x - a[0] - ex).powi(2) + (q.y - a[1]).powi(2)).sqrt() / r0);
         }
         best = best.min(wall);

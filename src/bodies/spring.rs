@@ -84,11 +84,20 @@ pub fn advance_trapping(
 }
 
 /// The paper's Section 3 analytical solution for r_0 = 0, released at rest from r(0):
-/// r(t) = r(0) e^(−ζωt) [cos(ω_d t) + ζ/√(1−ζ²) sin(ω_d t)] (underdamped, ζ < 1).
+/// r(t) = r(0) e^(−ζωt) [cos(ω_d t) + ζ/√(1−ζ²) sin(ω_d t)] for ζ < 1, and the critically
+/// damped and overdamped forms for ζ = 1 and ζ > 1 (signed displacement along r(0)).
 pub fn damped_oscillator_exact(r0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
-    let wd = omega * (1.0 - zeta * zeta).sqrt();
-    r0 * (-zeta * omega * t).exp()
-        * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
+    if zeta < 1.0 - 1e-9 {
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        r0 * (-zeta * omega * t).exp()
+            * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
+    } else if zeta <= 1.0 + 1e-9 {
+        r0 * (-omega * t).exp() * (1.0 + omega * t)
+    } else {
+        let s = (zeta * zeta - 1.0).sqrt();
+        let (r1, r2) = (-omega * (zeta - s), -omega * (zeta + s));
+        r0 * (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1)
+    }
 }
 
 #[cfg(test)]
