@@ -120,12 +120,13 @@ impl Simulation {
         let dt = self.next_dt();
         match (&mut self.fluid, &mut self.bodies, &mut self.coupling) {
             (Some(fluid), Some(bodies), Some(coupling)) => {
+                // α and the mixture ρ at the current positions are the last step's (or
+                // Simulation::new's): the bodies have not moved since.
                 fluid.predict(dt); // Eq. 3, then Eq. 2 without pressure → u*
-                coupling.rasterize(bodies, fluid); // α, mixture ρ at the current positions
                 fluid.project(dt); // Eq. 1: ∇·((1/ρ)∇p) = ∇·u*/Δt, solids as heavy fluid
                 coupling.fluid_forces(fluid, bodies, dt); // Eq. 4
                 bodies.advance(dt); // Eqs. 5–9 (rapier: contacts; Eq. 7 springs)
-                coupling.rasterize(bodies, fluid); // α at the new positions
+                coupling.rasterize(bodies, fluid); // α, mixture ρ at the new positions
                 coupling.impose_rigid_velocity(bodies, fluid);
                 fluid.restore_divergence_free(dt); // so φ is advected by a solenoidal field
                 coupling.correction_impulses(fluid, bodies, dt); // its impulse on the solids
