@@ -264,20 +264,28 @@ impl Fluid {
         self.viscous.as_ref().map(|v| v.increments())
     }
 
-    /// Kinetic energy ½ Σ ρ_f u_f² h² over all faces [J per unit depth].
+    /// Kinetic energy of the fluid, ½ Σ ρ_f (1 − α_f) u_f² h² over all faces [J per unit depth].
     pub fn kinetic_energy(&self) -> f64 {
         let g = &self.grid;
+        // The fluid part of a face's control volume: the solids' share is the bodies' own
+        // kinetic energy, counted by them (Frame adds both).
+        let fluid_mass = |a: usize, b: usize| {
+            let r = 0.5 * (self.rho[a] + self.rho[b]);
+            if self.has_solids {
+                r * (1.0 - 0.5 * (self.solid[a] + self.solid[b]))
+            } else {
+                r
+            }
+        };
         let mut e = 0.0;
         for j in 0..g.ny {
             for i in 1..g.nx {
-                let r = 0.5 * (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]);
-                e += r * self.u[g.u(i, j)].powi(2);
+                e += fluid_mass(g.c(i - 1, j), g.c(i, j)) * self.u[g.u(i, j)].powi(2);
             }
         }
         for j in 1..g.ny {
             for i in 0..g.nx {
-                let r = 0.5 * (self.rho[g.c(i, j - 1)] + self.rho[g.c(i, j)]);
-                e += r * self.v[g.v(i, j)].powi(2);
+                e += fluid_mass(g.c(i, j - 1), g.c(i, j)) * self.v[g.v(i, j)].powi(2);
             }
         }
         0.5 * e * g.cell_area()
