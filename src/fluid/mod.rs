@@ -420,8 +420,9 @@ impl Fluid {
         self.p_correction = p;
     }
 
-    /// Face density: the mean of the two cells (the same ρ_f in the Poisson operator and in
-    /// the correction, so hydrostatics balance exactly).
+    /// Face density: the mean of the two cells; the solver keeps the coefficients 1/ρ_f it
+    /// was given and the correction reads them back (one ρ_f in the Poisson operator and
+    /// in the correction, so hydrostatics balance exactly).
     /// `scale`: a larger right-hand-side norm to take the residual target from (see
     /// `Pressure::solve`). Returns ‖rhs‖₂ of this projection.
     fn projection(&mut self, dt: f64, p: &mut [f64], scale: Option<f64>) -> f64 {
@@ -464,18 +465,14 @@ impl Fluid {
         let inv_h = 1.0 / g.h;
         for j in 0..g.ny {
             for i in 1..g.nx {
-                let a = -2.0 / (rho[g.c(i - 1, j)] + rho[g.c(i, j)])
-                    * (p[g.c(i, j)] - p[g.c(i - 1, j)])
-                    * inv_h;
+                let a = -self.pressure.x_face(i, j) * (p[g.c(i, j)] - p[g.c(i - 1, j)]) * inv_h;
                 self.u[g.u(i, j)] += dt * a;
                 self.accel_x[g.u(i, j)] = a;
             }
         }
         for j in 1..g.ny {
             for i in 0..g.nx {
-                let a = -2.0 / (rho[g.c(i, j - 1)] + rho[g.c(i, j)])
-                    * (p[g.c(i, j)] - p[g.c(i, j - 1)])
-                    * inv_h;
+                let a = -self.pressure.y_face(i, j) * (p[g.c(i, j)] - p[g.c(i, j - 1)]) * inv_h;
                 self.v[g.v(i, j)] += dt * a;
                 self.accel_y[g.v(i, j)] = a;
             }

@@ -9,22 +9,24 @@
 //! Multigrid: cell-centred, 2×2 agglomeration, piecewise-constant transfer, coarse face
 //! coefficient = mean of the two fine faces it covers, red-black Gauss–Seidel smoothing
 //! (red-black before, black-red after, so the V-cycle is a symmetric preconditioner). The
-//! coarsest level (≤ 8 cells a side, or odd) gets symmetric Gauss–Seidel sweeps.
+//! coarsest level (≤ 2 cells a side, or odd) gets symmetric Gauss–Seidel sweeps.
 
 /// One multigrid level. Vectors are padded with a ring of ghost cells (stride nx + 2) so
 /// the stencil needs no branches; wall faces have coefficient 0, so ghosts never matter.
 struct Level {
     nx: usize,
     ny: usize,
-    /// Face coefficients 1/ρ per cell: west, east, south, north (0 on walls), padded index.
-    aw: Vec<f64>,
-    ae: Vec<f64>,
-    a_s: Vec<f64>,
-    an: Vec<f64>,
+    /// Face coefficients 1/ρ_f, padded index: `ax[c]` on the east face of cell c (its west
+    /// face is `ax[c − 1]`), `ay[c]` on the north face (south: `ay[c − stride]`); 0 on the
+    /// walls and in the ghosts. One value per face: half the coefficient traffic of four
+    /// per cell.
+    ax: Vec<f64>,
+    ay: Vec<f64>,
     inv_diag: Vec<f64>,
+    /// Largest diagonal entry Σ_f a_f (the operator's scale).
+    max_diag: f64,
     x: Vec<f64>,
     b: Vec<f64>,
-    r: Vec<f64>,
 }
 
 impl Level {
@@ -33,14 +35,12 @@ impl Level {
         Level {
             nx,
             ny,
-            aw: vec![0.0; n],
-            ae: vec![0.0; n],
-            a_s: vec![0.0; n],
-            an: vec![0.0; n],
+            ax: vec![0.0; n],
+            ay: vec![0.0; n],
             inv_diag: vec![0.0; n],
+            max_diag: 0.0,
             x: vec![0.0; n],
             b: vec![0.0; n],
-            r: vec![0.0; n],
         }
     }
 
@@ -56,10 +56,13 @@ impl Level {
     }
 
     fn update_diag(&mut self) {
+        let s = self.stride();
+        self.max_diag = 0.0;
         for j in 0..self.ny {
             for i in 0..self.nx {
                 let c = self.at(i, j);
-                let d = self.aw[c] + self.ae[c] + self.a_s[c] + self.an[c];
+                let d = self.ax[c - 1] + self.ax[c] + self.ay[c - s] + self.ay[c];
+                self.max_diag = self.max_diag.max(d);
                 // A cell with no open face would be singular on its own; never happens in
                 // a connected box, the guard keeps the smoother finite.
                 self.inv_diag[c] = if d > 0.0 { 1.0 / d } else { 0.0 };
@@ -72,47 +75,42 @@ impl Level {
     #[inline(always)]
     fn apply_at(&self, x: &[f64], c: usize) -> f64 {
         let s = self.stride();
-        debug_assert!(c >= s + 1 && c + s + 1 < x.len() && x.len() == self.aw.len());
+        debug_assert!(c > s && c + s + 1 < x.len() && x.len() == self.ax.len());
         // SAFETY: every vector of a level has (nx + 2)(ny + 2) entries and c is the padded
         // index of an interior cell (row 1..=ny, column 1..=nx), so c − s ≥ 1 and
         // c + s ≤ len − 2: all nine reads are in bounds (checked in debug builds above).
         unsafe {
             let xc = *x.get_unchecked(c);
-            *self.aw.get_unchecked(c) * (xc - *x.get_unchecked(c - 1))
-                + *self.ae.get_unchecked(c) * (xc - *x.get_unchecked(c + 1))
-                + *self.a_s.get_unchecked(c) * (xc - *x.get_unchecked(c - s))
-                + *self.an.get_unchecked(c) * (xc - *x.get_unchecked(c + s))
+            *self.ax.get_unchecked(c - 1) * (xc - *x.get_unchecked(c - 1))
+                + *self.ax.get_unchecked(c) * (xc - *x.get_unchecked(c + 1))
+                + *self.ay.get_unchecked(c - s) * (xc - *x.get_unchecked(c - s))
+                + *self.ay.get_unchecked(c) * (xc - *x.get_unchecked(c + s))
         }
     }
 
-    fn apply(&self, x: &[f64], out: &mut [f64]) {
-        for j in 0..self.ny {
-            let row = self.at(0, j);
-            for c in row..row + self.nx {
-                out[c] = self.apply_at(x, c);
+    /// Gauss–Seidel update of the cells of `colour` ((i + j) % 2) in row j.
+    #[inline(always)]
+    fn relax_row(&mut self, j: usize, colour: usize) {
+        let row = self.at(0, j);
+        let mut c = row + (j + colour) % 2;
+        while c < row + self.nx {
+            let res = self.b[c] - self.apply_at(&self.x, c);
+            self.x[c] += res * self.inv_diag[c];
+            c += 2;
+        }
+    }
+
+    /// One red-black Gauss–Seidel sweep, colour `first` then the other, in one pass over
+    /// memory: row j of the first colour, then row j − 1 of the second, whose four
+    /// neighbours are all updated by then. The same arithmetic as two full colour passes.
+    fn sweep(&mut self, first: usize) {
+        let second = 1 - first;
+        for j in 0..=self.ny {
+            if j < self.ny {
+                self.relax_row(j, first);
             }
-        }
-    }
-
-    /// One Gauss–Seidel pass over the cells of one colour ((i + j) % 2 == colour).
-    fn smooth_colour(&mut self, colour: usize) {
-        for j in 0..self.ny {
-            let row = self.at(0, j);
-            let start = row + (j + colour) % 2;
-            let mut c = start;
-            while c < row + self.nx {
-                let res = self.b[c] - self.apply_at(&self.x, c);
-                self.x[c] += res * self.inv_diag[c];
-                c += 2;
-            }
-        }
-    }
-
-    fn residual(&mut self) {
-        for j in 0..self.ny {
-            let row = self.at(0, j);
-            for c in row..row + self.nx {
-                self.r[c] = self.b[c] - self.apply_at(&self.x, c);
+            if j > 0 {
+                self.relax_row(j - 1, second);
             }
         }
     }
@@ -122,7 +120,6 @@ pub struct Pressure {
     levels: Vec<Level>,
     // CG work vectors, padded layout of the finest level
     xp: Vec<f64>,
-    bp: Vec<f64>,
     r: Vec<f64>,
     z: Vec<f64>,
     d: Vec<f64>,
@@ -141,7 +138,9 @@ impl Pressure {
     pub fn new(nx: usize, ny: usize, tolerance: f64) -> Self {
         let mut levels = vec![Level::new(nx, ny)];
         let (mut cx, mut cy) = (nx, ny);
-        while cx % 2 == 0 && cy % 2 == 0 && cx > 8 && cy > 8 {
+        // Down to a few cells a side, where the Gauss–Seidel sweeps of the coarsest level
+        // are an exact solve for the price of a handful of fine-level cell updates.
+        while cx % 2 == 0 && cy % 2 == 0 && cx > 2 && cy > 2 {
             cx /= 2;
             cy /= 2;
             levels.push(Level::new(cx, cy));
@@ -150,7 +149,6 @@ impl Pressure {
         Pressure {
             levels,
             xp: vec![0.0; n],
-            bp: vec![0.0; n],
             r: vec![0.0; n],
             z: vec![0.0; n],
             d: vec![0.0; n],
@@ -165,18 +163,30 @@ impl Pressure {
     #[inline]
     pub fn set_x_face(&mut self, i: usize, j: usize, a: f64) {
         let l = &mut self.levels[0];
-        let (w, e) = (l.at(i - 1, j), l.at(i, j));
-        l.ae[w] = a;
-        l.aw[e] = a;
+        let w = l.at(i - 1, j);
+        l.ax[w] = a;
     }
 
     /// Sets the coefficient 1/ρ_f of the y-face south of cell (i, j), j in 1..ny.
     #[inline]
     pub fn set_y_face(&mut self, i: usize, j: usize, a: f64) {
         let l = &mut self.levels[0];
-        let (s, n) = (l.at(i, j - 1), l.at(i, j));
-        l.an[s] = a;
-        l.a_s[n] = a;
+        let s = l.at(i, j - 1);
+        l.ay[s] = a;
+    }
+
+    /// The coefficient 1/ρ_f of the x-face west of cell (i, j) (as set).
+    #[inline]
+    pub fn x_face(&self, i: usize, j: usize) -> f64 {
+        let l = &self.levels[0];
+        l.ax[l.at(i - 1, j)]
+    }
+
+    /// The coefficient 1/ρ_f of the y-face south of cell (i, j) (as set).
+    #[inline]
+    pub fn y_face(&self, i: usize, j: usize) -> f64 {
+        let l = &self.levels[0];
+        l.ay[l.at(i, j - 1)]
     }
 
     /// Coarse-level coefficients from the finest (call after filling them): a coarse face
@@ -189,101 +199,101 @@ impl Pressure {
             for j in 0..c.ny {
                 for i in 0..c.nx {
                     let cc = c.at(i, j);
-                    let (f00, f10, f01, f11) = (
-                        f.at(2 * i, 2 * j),
+                    let (f10, f01, f11) = (
                         f.at(2 * i + 1, 2 * j),
                         f.at(2 * i, 2 * j + 1),
                         f.at(2 * i + 1, 2 * j + 1),
                     );
-                    c.aw[cc] = 0.5 * (f.aw[f00] + f.aw[f01]);
-                    c.ae[cc] = 0.5 * (f.ae[f10] + f.ae[f11]);
-                    c.a_s[cc] = 0.5 * (f.a_s[f00] + f.a_s[f10]);
-                    c.an[cc] = 0.5 * (f.an[f01] + f.an[f11]);
+                    c.ax[cc] = 0.5 * (f.ax[f10] + f.ax[f11]);
+                    c.ay[cc] = 0.5 * (f.ay[f01] + f.ay[f11]);
                 }
             }
             c.update_diag();
         }
     }
 
-    /// z = M⁻¹ r: one V-cycle from zero.
+    /// z = M⁻¹ r: one V-cycle from zero (level 0 borrows r as its b and z as its x: no
+    /// copies).
     fn precondition(&mut self) {
         let nl = self.levels.len();
-        self.levels[0].b.copy_from_slice(&self.r);
+        std::mem::swap(&mut self.levels[0].b, &mut self.r);
+        std::mem::swap(&mut self.levels[0].x, &mut self.z);
         self.levels[0].x.fill(0.0);
-        for k in 0..nl {
-            if k == nl - 1 {
-                let l = &mut self.levels[k];
-                for _ in 0..COARSE_SWEEPS {
-                    l.smooth_colour(0);
-                    l.smooth_colour(1);
-                    l.smooth_colour(1);
-                    l.smooth_colour(0);
-                }
-                break;
+        for k in 0..nl - 1 {
+            for _ in 0..SMOOTH {
+                self.levels[k].sweep(0);
             }
-            {
-                let l = &mut self.levels[k];
-                for _ in 0..SMOOTH {
-                    l.smooth_colour(0);
-                    l.smooth_colour(1);
-                }
-                l.residual();
-            }
+            // Restriction of the residual, the sum over each 2×2 block. The last sweep
+            // ended on the black cells ((i + j) odd), whose residual is then zero: only
+            // the two red cells of a block, (2i, 2j) and (2i + 1, 2j + 1), contribute.
             let (fine, coarse) = self.levels.split_at_mut(k + 1);
             let (f, c) = (&fine[k], &mut coarse[0]);
             for j in 0..c.ny {
                 for i in 0..c.nx {
-                    let (f0, f1) = (f.at(2 * i, 2 * j), f.at(2 * i, 2 * j + 1));
+                    let (f00, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j + 1));
                     let cc = c.at(i, j);
-                    c.b[cc] = f.r[f0] + f.r[f0 + 1] + f.r[f1] + f.r[f1 + 1];
+                    c.b[cc] = f.b[f00] - f.apply_at(&f.x, f00) + f.b[f11] - f.apply_at(&f.x, f11);
                 }
             }
             c.x.fill(0.0);
         }
+        {
+            let l = &mut self.levels[nl - 1];
+            for _ in 0..COARSE_SWEEPS {
+                l.sweep(0);
+                l.sweep(1);
+            }
+        }
         for k in (0..nl - 1).rev() {
             let (fine, coarse) = self.levels.split_at_mut(k + 1);
             let (f, c) = (&mut fine[k], &coarse[0]);
-            for j in 0..f.ny {
-                for i in 0..f.nx {
-                    let fc = f.at(i, j);
-                    f.x[fc] += c.x[c.at(i / 2, j / 2)];
+            for j in 0..c.ny {
+                for i in 0..c.nx {
+                    let e = c.x[c.at(i, j)];
+                    let (f0, f1) = (f.at(2 * i, 2 * j), f.at(2 * i, 2 * j + 1));
+                    f.x[f0] += e;
+                    f.x[f0 + 1] += e;
+                    f.x[f1] += e;
+                    f.x[f1 + 1] += e;
                 }
             }
             for _ in 0..SMOOTH {
-                f.smooth_colour(1);
-                f.smooth_colour(0);
+                f.sweep(1);
             }
         }
-        self.z.copy_from_slice(&self.levels[0].x);
+        std::mem::swap(&mut self.levels[0].b, &mut self.r);
+        std::mem::swap(&mut self.levels[0].x, &mut self.z);
     }
 
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
-    /// The mean of rhs is removed first (closed box: compatibility). Returns iterations.
+    /// The mean of rhs is removed first (closed box: compatibility).
     /// The residual target is `tolerance × max(‖rhs‖₂, scale)`: relative to this
     /// right-hand side, or to a larger one given as `scale`. Returns the CG iterations.
     pub fn solve(&mut self, rhs: &[f64], p: &mut [f64], scale: Option<f64>) -> usize {
         let (nx, ny) = (self.levels[0].nx, self.levels[0].ny);
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         // Work in the padded layout of level 0: ghosts stay zero in every vector.
+        let mut norm_b = 0.0;
+        let mut rr = 0.0;
         for j in 0..ny {
             for i in 0..nx {
                 let c = self.levels[0].at(i, j);
                 self.xp[c] = p[j * nx + i];
-                self.bp[c] = rhs[j * nx + i] - mean;
             }
         }
-        let norm_b = dot(&self.bp, &self.bp).sqrt();
-        self.levels[0].apply(&self.xp, &mut self.q);
-        for k in 0..self.r.len() {
-            self.r[k] = self.bp[k] - self.q[k];
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = self.levels[0].at(i, j);
+                let b = rhs[j * nx + i] - mean;
+                let r = b - self.levels[0].apply_at(&self.xp, c);
+                self.r[c] = r;
+                norm_b += b * b;
+                rr += r * r;
+            }
         }
-        let mut rr = dot(&self.r, &self.r).sqrt();
+        let (norm_b, mut rr) = (norm_b.sqrt(), rr.sqrt());
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
-        let amax =
-            self.levels[0]
-                .inv_diag
-                .iter()
-                .fold(0.0f64, |a, &d| if d > 0.0 { a.max(1.0 / d) } else { a });
+        let amax = self.levels[0].max_diag;
         let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
         let target = (self.tolerance * scale.unwrap_or(0.0).max(norm_b)).max(1e-15 * amax * pmax);
         let mut it = 0;
@@ -293,17 +303,31 @@ impl Pressure {
             let mut rz = dot(&self.r, &self.z);
             while it < MAX_ITERATIONS {
                 it += 1;
-                self.levels[0].apply(&self.d, &mut self.q);
-                let dq = dot(&self.d, &self.q);
+                // q = A d and d·q in one pass
+                let mut dq = 0.0;
+                {
+                    let l = &self.levels[0];
+                    for j in 0..ny {
+                        let row = l.at(0, j);
+                        for c in row..row + nx {
+                            let q = l.apply_at(&self.d, c);
+                            self.q[c] = q;
+                            dq += self.d[c] * q;
+                        }
+                    }
+                }
                 if dq <= 0.0 {
                     break;
                 }
                 let step = rz / dq;
+                let mut r2 = 0.0;
                 for k in 0..self.r.len() {
                     self.xp[k] += step * self.d[k];
-                    self.r[k] -= step * self.q[k];
+                    let r = self.r[k] - step * self.q[k];
+                    self.r[k] = r;
+                    r2 += r * r;
                 }
-                rr = dot(&self.r, &self.r).sqrt();
+                rr = r2.sqrt();
                 if rr <= target {
                     break;
                 }
