@@ -1,7 +1,8 @@
-//! One fluid step of the dam break at 64² … 512² (the per-phase split, pressure solve
-//! included, comes from `cargo run --release --bin fluid_profile`). Numbers:
-//! docs/performance.md.
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+//! One fluid step of the dam break at 64² … 512², and the projection alone (the Poisson
+//! solve, warm-started from the previous step's pressure, with its set-up and velocity
+//! correction) on the same states. The per-phase split over a whole run comes from
+//! `cargo run --release --bin fluid_profile`. Numbers: docs/performance.md.
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use sieveflow::case;
 use sieveflow::fluid::Fluid;
 use std::path::Path;
@@ -39,5 +40,32 @@ fn fluid_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, fluid_step);
+/// The projection of one step: the state after the step's prediction is cloned outside
+/// the timing, so every sample solves the same warm-started problem.
+fn projection(c: &mut Criterion) {
+    let mut group = c.benchmark_group("projection");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1));
+    for n in [64, 128, 256, 512] {
+        let mut f = dam_break(n);
+        let dt = f.stable_dt().min(1e-3);
+        f.predict(dt);
+        group.throughput(Throughput::Elements((n * n) as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter_batched(
+                || f.clone(),
+                |mut g| {
+                    g.project(dt);
+                    g
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, fluid_step, projection);
 criterion_main!(benches);

@@ -47,6 +47,7 @@ fn limited(far: f64, up: f64, down: f64) -> f64 {
     up + 0.5 * van_leer((up - far) / delta) * delta
 }
 
+#[derive(Clone)]
 pub struct Momentum {
     /// Mass fluxes through cell faces over the step [kg/m³ × fraction of h²].
     mass_x: Vec<f64>,

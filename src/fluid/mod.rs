@@ -22,6 +22,7 @@ pub const DEFAULT_CFL: f64 = 0.4;
 /// Default relative tolerance of the pressure solve.
 pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 1e-9;
 
+#[derive(Clone)]
 pub struct Fluid {
     grid: Grid,
     pub rho_liquid: f64,

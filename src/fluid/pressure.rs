@@ -13,6 +13,7 @@
 
 /// One multigrid level. Vectors are padded with a ring of ghost cells (stride nx + 2) so
 /// the stencil needs no branches; wall faces have coefficient 0, so ghosts never matter.
+#[derive(Clone)]
 struct Level {
     nx: usize,
     ny: usize,
@@ -88,14 +89,34 @@ impl Level {
         }
     }
 
+    /// out = A x over the interior cells.
+    fn apply(&self, x: &[f64], out: &mut [f64]) {
+        for j in 0..self.ny {
+            let row = self.at(0, j);
+            for c in row..row + self.nx {
+                out[c] = self.apply_at(x, c);
+            }
+        }
+    }
+
     /// Gauss–Seidel update of the cells of `colour` ((i + j) % 2) in row j.
     #[inline(always)]
     fn relax_row(&mut self, j: usize, colour: usize) {
         let row = self.at(0, j);
+        let s = self.stride();
         let mut c = row + (j + colour) % 2;
         while c < row + self.nx {
-            let res = self.b[c] - self.apply_at(&self.x, c);
-            self.x[c] += res * self.inv_diag[c];
+            // x_c ← (b_c + Σ_f a_f x_nb) / Σ_f a_f, the residual form without x_c itself.
+            // SAFETY: c is an interior cell of the padded layout (see `apply_at`).
+            unsafe {
+                let x = &self.x;
+                let sum = *self.b.get_unchecked(c)
+                    + *self.ax.get_unchecked(c - 1) * *x.get_unchecked(c - 1)
+                    + *self.ax.get_unchecked(c) * *x.get_unchecked(c + 1)
+                    + *self.ay.get_unchecked(c - s) * *x.get_unchecked(c - s)
+                    + *self.ay.get_unchecked(c) * *x.get_unchecked(c + s);
+                *self.x.get_unchecked_mut(c) = sum * *self.inv_diag.get_unchecked(c);
+            }
             c += 2;
         }
     }
@@ -116,6 +137,7 @@ impl Level {
     }
 }
 
+#[derive(Clone)]
 pub struct Pressure {
     levels: Vec<Level>,
     // CG work vectors, padded layout of the finest level
@@ -303,31 +325,13 @@ impl Pressure {
             let mut rz = dot(&self.r, &self.z);
             while it < MAX_ITERATIONS {
                 it += 1;
-                // q = A d and d·q in one pass
-                let mut dq = 0.0;
-                {
-                    let l = &self.levels[0];
-                    for j in 0..ny {
-                        let row = l.at(0, j);
-                        for c in row..row + nx {
-                            let q = l.apply_at(&self.d, c);
-                            self.q[c] = q;
-                            dq += self.d[c] * q;
-                        }
-                    }
-                }
+                self.levels[0].apply(&self.d, &mut self.q);
+                let dq = dot(&self.d, &self.q);
                 if dq <= 0.0 {
                     break;
                 }
                 let step = rz / dq;
-                let mut r2 = 0.0;
-                for k in 0..self.r.len() {
-                    self.xp[k] += step * self.d[k];
-                    let r = self.r[k] - step * self.q[k];
-                    self.r[k] = r;
-                    r2 += r * r;
-                }
-                rr = r2.sqrt();
+                rr = update_solution(step, &self.d, &self.q, &mut self.xp, &mut self.r).sqrt();
                 if rr <= target {
                     break;
                 }
@@ -351,8 +355,50 @@ impl Pressure {
     }
 }
 
+/// Lanes of the reductions below: independent partial sums let the compiler use SIMD
+/// (a single running sum is a serial chain it may not reorder).
+const LANES: usize = 8;
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// The CG update x += s d, r −= s q; returns the new ‖r‖².
+fn update_solution(s: f64, d: &[f64], q: &[f64], x: &mut [f64], r: &mut [f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let n = r.len() - r.len() % LANES;
+    for (((xc, rc), dc), qc) in x[..n]
+        .chunks_exact_mut(LANES)
+        .zip(r[..n].chunks_exact_mut(LANES))
+        .zip(d[..n].chunks_exact(LANES))
+        .zip(q[..n].chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            xc[l] += s * dc[l];
+            rc[l] -= s * qc[l];
+            acc[l] += rc[l] * rc[l];
+        }
+    }
+    let mut tail = 0.0;
+    for k in n..r.len() {
+        x[k] += s * d[k];
+        r[k] -= s * q[k];
+        tail += r[k] * r[k];
+    }
+    acc.iter().sum::<f64>() + tail
 }
 
 #[cfg(test)]

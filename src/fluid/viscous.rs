@@ -9,6 +9,7 @@ use super::grid::Grid;
 use super::Fluid;
 use crate::case::Walls;
 
+#[derive(Clone)]
 pub struct Viscous {
     mu: Vec<f64>,
     du: Vec<f64>,

@@ -69,6 +69,7 @@ pub fn line_constant(nx: f64, ny: f64, phi: f64) -> f64 {
 }
 
 /// The reconstructed interface of the mixed cells, kept between sweeps (no allocation).
+#[derive(Clone)]
 pub struct Vof {
     normal_x: Vec<f64>,
     normal_y: Vec<f64>,
