@@ -12,6 +12,11 @@ end = 1.0
 output_interval = 0.05
 [fluid]
 cells = [32, 32]
+# Tighter than the default 1e-8: the first step's solve (from p = 0) stops at its tolerance
+# and, warm-started from then on with nothing left to do, its residual divergence stays
+# and moves liquid every step (2.2e-13 of the volume in 1 s at 1e-8). The round-off claims
+# below are about the discretisation, so the solve is taken to round-off here.
+pressure_tolerance = 1e-12
 liquid = { density = 1000.0 }
 gas = { density = 1.0 }
 [[fluid.liquid_boxes]]   # interface in the middle of cell row 9 (h = 1/32)

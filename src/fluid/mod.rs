@@ -20,7 +20,7 @@ pub use grid::Grid;
 /// accuracy targets).
 pub const DEFAULT_CFL: f64 = 0.4;
 /// Default relative tolerance of the pressure solve.
-pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 1e-9;
+pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 1e-8;
 
 #[derive(Clone)]
 pub struct Fluid {

@@ -314,6 +314,18 @@ impl Pressure {
             }
         }
         let (norm_b, mut rr) = (norm_b.sqrt(), rr.sqrt());
+        // Warm start only when it helps: a correction that differs from the last one
+        // (a fresh impulse each step) starts better from zero.
+        if norm_b < rr {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let c = self.levels[0].at(i, j);
+                    self.xp[c] = 0.0;
+                    self.r[c] = rhs[j * nx + i] - mean;
+                }
+            }
+            rr = norm_b;
+        }
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
         let amax = self.levels[0].max_diag;
         let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
