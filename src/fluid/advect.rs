@@ -20,21 +20,38 @@ fn van_leer(r: f64) -> f64 {
 }
 
 /// Across the interface the stencil mixes liquid and gas velocities, and a second-order
-/// face value taken partly from the gas side, times a liquid mass flux, injects momentum
-/// (measured: 8 m/s gas spikes in the 64² dam break by t = 0.16 s, 3 m/s with this switch).
-/// Where the densities of the two control volumes differ by more than this ratio the face
-/// value is first-order upwind.
-const SAME_PHASE_RATIO: f64 = 1.5;
+/// face value times a mass flux that changes the control volume's mass by a large factor
+/// is not a convex combination of the neighbours any more: with the mass-weighted update
+/// uⁿ⁺¹ = (mⁿ u − Σ M_f ũ_f)/mⁿ⁺¹ the correction ũ_f − u_up is multiplied by M_f/mⁿ⁺¹,
+/// a "mass Courant number" of up to ρ_l/ρ_g (a liquid-laden CV draining into gas, or liquid
+/// entering a gas CV). So the face value is second order (van Leer) only where both control
+/// volumes are single-phase, their densities within `SINGLE_PHASE` (as a fraction of φ) of
+/// ρ_g or ρ_l, and first-order upwind (a convex, bounded update) in the interface band.
+/// Measured, dam break 128² to t = 1 s: with a density-ratio switch at 1.5 instead (which
+/// let CVs with φ up to 5·10⁻⁴ of liquid, or liquid CVs with φ > 0.67, take the second-order
+/// value), a sustained gas wall jet at 11–13 m/s ran along the walls ahead of the thin
+/// run-up sheet (t = 0.40–0.65 s) and the largest speed reached 25.6 m/s; with this test
+/// the gas there moves at the liquid's ≈ 7 m/s.
+const SINGLE_PHASE: f64 = 1e-6;
 
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind;
-/// second order (van Leer) inside one phase, upwind where the densities `rho_up` and
-/// `rho_down` of the two control volumes say the interface lies between them.
+/// second order (van Leer) when the control volumes' densities `rho_up`, `rho_down` both
+/// lie outside (`lo`, `hi`), i.e. both are single-phase, upwind otherwise.
 #[inline]
-fn face_value(far: f64, up: f64, down: f64, rho_up: f64, rho_down: f64) -> f64 {
-    if rho_up > SAME_PHASE_RATIO * rho_down || rho_down > SAME_PHASE_RATIO * rho_up {
-        return up;
+fn face_value(
+    far: f64,
+    up: f64,
+    down: f64,
+    rho_up: f64,
+    rho_down: f64,
+    (lo, hi): (f64, f64),
+) -> f64 {
+    let single = |r: f64| r <= lo || r >= hi;
+    if single(rho_up) && single(rho_down) {
+        limited(far, up, down)
+    } else {
+        up
     }
-    limited(far, up, down)
 }
 
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind.
@@ -94,6 +111,8 @@ impl Momentum {
     ) {
         let (nx, ny) = (g.nx, g.ny);
         let k = dt / g.h;
+        let band = SINGLE_PHASE * (rho_liquid - rho_gas);
+        let pure = (rho_gas + band, rho_liquid - band);
         // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume.
         for f in 0..g.u_faces() {
             let sigma = u[f] * k;
@@ -128,9 +147,9 @@ impl Momentum {
                 let rf = |a: isize| self.rho_u[g.u(ci(a, nx), j)];
                 let (c0, c1) = (c as isize, c as isize + 1);
                 let val = if m >= 0.0 {
-                    face_value(uf(c0 - 1), uf(c0), uf(c1), rf(c0), rf(c1))
+                    face_value(uf(c0 - 1), uf(c0), uf(c1), rf(c0), rf(c1), pure)
                 } else {
-                    face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0))
+                    face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0), pure)
                 };
                 self.flux_a[g.c(c, j)] = m * val;
             }
@@ -143,9 +162,9 @@ impl Momentum {
                 let rc = |b: isize| self.rho_u[g.u(i, ci(b, ny - 1))];
                 let (r0, r1) = (row as isize - 1, row as isize);
                 let val = if m >= 0.0 {
-                    face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1))
+                    face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1), pure)
                 } else {
-                    face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0))
+                    face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0), pure)
                 };
                 self.flux_b[row * stride + i] = m * val;
             }
@@ -170,9 +189,9 @@ impl Momentum {
                 let rf = |b: isize| self.rho_v[g.v(i, ci(b, ny))];
                 let (c0, c1) = (c as isize, c as isize + 1);
                 let val = if m >= 0.0 {
-                    face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1))
+                    face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1), pure)
                 } else {
-                    face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0))
+                    face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0), pure)
                 };
                 self.flux_a[g.c(i, c)] = m * val;
             }
@@ -185,9 +204,9 @@ impl Momentum {
                 let rc = |a: isize| self.rho_v[g.v(ci(a, nx - 1), j)];
                 let (c0, c1) = (col as isize - 1, col as isize);
                 let val = if m >= 0.0 {
-                    face_value(vc(c0 - 1), vc(c0), vc(c1), rc(c0), rc(c1))
+                    face_value(vc(c0 - 1), vc(c0), vc(c1), rc(c0), rc(c1), pure)
                 } else {
-                    face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0))
+                    face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0), pure)
                 };
                 self.flux_b[j * stride + col] = m * val;
             }
