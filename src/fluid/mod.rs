@@ -18,7 +18,7 @@ pub use grid::Grid;
 
 /// Default CFL number (docs/performance.md: the cheapest setting meeting the dam-break
 /// accuracy targets).
-pub const DEFAULT_CFL: f64 = 0.4;
+pub const DEFAULT_CFL: f64 = 0.5;
 /// Default relative tolerance of the pressure solve.
 pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 1e-8;
 
