@@ -6,8 +6,12 @@
 //! - `fluid_forces`: Eq. 4, f_i = Σ_cells α_k ΔV σ_k [−(1/ρ) ∂p/∂x_i + viscous], with the
 //!   projection's own face accelerations averaged to cell centres; with viscosity the
 //!   torque Σ r × f_cell as well (pressure through a disk's centre exerts none).
-//! - `impose_rigid_velocity`: u ← (1 − α_f) u + α_f (v + ω × (x − x_c)) on the faces a
-//!   disk covers, so the flow goes around and between the particles.
+//! - `impose_rigid_velocity`: u* ← (1 − α_f) u* + α_f (v + ω × (x − x_c)) on the faces a
+//!   disk covers, before the projection, with (v, ω) the disk's free motion over the step
+//!   (gravity and its spring, no fluid force): the projection then treats the solid as a
+//!   heavy fluid moving with the body, its pressure gives Eq. 4, and the field it leaves
+//!   is divergence-free, so φ is always advected by a solenoidal velocity (method.md,
+//!   steps 3–7, with step 6 moved ahead of the projection: one pressure solve per step).
 
 use crate::bodies::Bodies;
 use crate::fluid::Fluid;
@@ -181,34 +185,28 @@ impl Coupling {
         }
     }
 
-    /// After the divergence-restoring projection: the impulse that projection gave the
-    /// solid part of the mixture goes to the bodies (Patankar's rigid projection,
-    /// M ΔU = Σ α σ ΔV Δu), so the momentum it moves is not lost between fluid and solid.
-    pub fn correction_impulses(&self, fluid: &Fluid, bodies: &mut Bodies, dt: f64) {
-        for k in 0..self.footprints.len() {
-            let [jx, jy, jt] = self.integrate(k, fluid, bodies, None);
-            let (m, inertia) = (bodies.mass(k), bodies.inertia(k));
-            bodies.add_velocity(k, jx * dt / m, jy * dt / m, jt * dt / inertia);
-        }
-    }
-
-    /// u ← (1 − α_f) u + α_f u_rigid on the faces each disk covers (method.md, step 6).
-    pub fn impose_rigid_velocity(&self, bodies: &Bodies, fluid: &mut Fluid) {
+    /// u* ← (1 − α_f) u* + α_f u_rigid on the faces each disk covers (method.md, step 6),
+    /// u_rigid from the disk's free-motion velocity at the end of the step
+    /// (`Bodies::free_velocity`). Called between the prediction and the projection: the
+    /// projection then adds to the solid the same pressure acceleration Eq. 4 gives the
+    /// body, and what it leaves is divergence-free.
+    pub fn impose_rigid_velocity(&self, bodies: &Bodies, fluid: &mut Fluid, dt: f64) {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
         let (u, v) = fluid.u_faces_mut();
         for (k, fp) in self.footprints.iter().enumerate() {
             let s = bodies.state(k);
+            let [vx, vy, omega] = bodies.free_velocity(k, dt);
             for &(f, a) in &fp.u_faces {
                 let j = f / (nx + 1);
                 let y = (j as f64 + 0.5) * h;
-                let rigid = s.vx - s.omega * (y - s.y);
+                let rigid = vx - omega * (y - s.y);
                 u[f] = (1.0 - a) * u[f] + a * rigid;
             }
             for &(f, a) in &fp.v_faces {
                 let i = f % nx;
                 let x = (i as f64 + 0.5) * h;
-                let rigid = s.vy + s.omega * (x - s.x);
+                let rigid = vy + omega * (x - s.x);
                 v[f] = (1.0 - a) * v[f] + a * rigid;
             }
         }

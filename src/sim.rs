@@ -122,14 +122,12 @@ impl Simulation {
             (Some(fluid), Some(bodies), Some(coupling)) => {
                 // α and the mixture ρ at the current positions are the last step's (or
                 // Simulation::new's): the bodies have not moved since.
-                fluid.predict(dt); // Eq. 3, then Eq. 2 without pressure → u*
+                fluid.predict(dt); // Eq. 3 (φ by the solenoidal uⁿ), then Eq. 2 without pressure → u*
+                coupling.impose_rigid_velocity(bodies, fluid, dt); // the solids' free motion on u*
                 fluid.project(dt); // Eq. 1: ∇·((1/ρ)∇p) = ∇·u*/Δt, solids as heavy fluid
                 coupling.fluid_forces(fluid, bodies, dt); // Eq. 4
                 bodies.advance(dt); // Eqs. 5–9 (rapier: contacts; Eq. 7 springs)
                 coupling.rasterize(bodies, fluid); // α, mixture ρ at the new positions
-                coupling.impose_rigid_velocity(bodies, fluid);
-                fluid.restore_divergence_free(dt); // so φ is advected by a solenoidal field
-                coupling.correction_impulses(fluid, bodies, dt); // its impulse on the solids
             }
             (fluid, bodies, _) => {
                 if let Some(fluid) = fluid {

@@ -280,15 +280,6 @@ impl Bodies {
         self.fluid_force[i] = [fx, fy, torque];
     }
 
-    /// Adds a velocity change (an impulse / mass) to disk `i`.
-    pub fn add_velocity(&mut self, i: usize, dvx: f64, dvy: f64, domega: f64) {
-        let mut s = self.state(i);
-        s.vx += dvx;
-        s.vy += dvy;
-        s.omega += domega;
-        self.set_state(i, s);
-    }
-
     pub fn inertia(&self, i: usize) -> f64 {
         self.disks[i].inertia
     }
@@ -377,6 +368,35 @@ impl Bodies {
                 0.5 * d.mass * (s.vx * s.vx + s.vy * s.vy) + 0.5 * d.inertia * s.omega * s.omega
             })
             .sum()
+    }
+
+    /// The velocity (v_x, v_y, ω) disk `i` would have at the end of a step `dt` under
+    /// gravity and its spring–dashpot alone (no fluid force, no contact): what the
+    /// coupling imposes on the fluid it covers before the projection, so that the
+    /// projection's pressure acts on the solid as on a heavy fluid with the body's own
+    /// free motion (a submerged trapping particle resting at its sag is then an exact
+    /// hydrostatic balance).
+    pub fn free_velocity(&self, i: usize, dt: f64) -> [f64; 3] {
+        let s = self.state(i);
+        let d = &self.disks[i];
+        let g = self.gravity;
+        let v = match (d.anchor, &d.spring) {
+            (Some(a), Some(sp)) => {
+                let n = spring::rk4_substeps(sp, d.mass, dt);
+                let (_, ve) = spring::advance_trapping(
+                    [s.x - a[0], s.y - a[1]],
+                    [s.vx, s.vy],
+                    sp,
+                    d.mass,
+                    g,
+                    dt,
+                    n,
+                );
+                ve
+            }
+            _ => [s.vx + g[0] * dt, s.vy + g[1] * dt],
+        };
+        [v[0], v[1], s.omega]
     }
 
     /// Advances every disk by `dt` (Eqs. 5–9).

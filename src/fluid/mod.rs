@@ -48,11 +48,6 @@ pub struct Fluid {
     /// operator Eq. 4 integrates).
     pub accel_x: Vec<f64>,
     pub accel_y: Vec<f64>,
-    /// Pressure of the second (divergence-restoring) projection after the rigid-velocity
-    /// imposition; kept apart so `p` stays the pressure the forces came from.
-    p_correction: Vec<f64>,
-    /// ‖rhs‖₂ of the last main projection: the scale of the correction's residual target.
-    projection_scale: f64,
     rhs: Vec<f64>,
     vof: vof::Vof,
     momentum: advect::Momentum,
@@ -157,8 +152,6 @@ impl Fluid {
             has_solids: false,
             accel_x: vec![0.0; grid.u_faces()],
             accel_y: vec![0.0; grid.v_faces()],
-            p_correction: vec![0.0; grid.cells()],
-            projection_scale: 0.0,
             rhs: vec![0.0; grid.cells()],
             vof: vof::Vof::new(&grid),
             momentum: advect::Momentum::new(&grid),
@@ -401,32 +394,11 @@ impl Fluid {
 
     /// Step 4, the projection (Eq. 1) with the mixture density; keeps p, and the face
     /// pressure accelerations for Eq. 4 in `accel_x`, `accel_y`.
-    pub fn project(&mut self, dt: f64) {
-        let mut p = std::mem::take(&mut self.p);
-        self.projection_scale = self.projection(dt, &mut p, None);
-        self.p = p;
-    }
-
-    /// A second projection after the rigid-velocity imposition, so φ is always advected by
-    /// a divergence-free field (the liquid volume stays conserved); its pressure is kept
-    /// apart, its face accelerations replace `accel_x`, `accel_y` (the coupling hands the
-    /// impulse on the solids back to the bodies).
-    pub fn restore_divergence_free(&mut self, dt: f64) {
-        // Its right-hand side is only the divergence the imposition made, usually far
-        // smaller than the first projection's: it is solved to the residual the first one
-        // reached (or its own relative one if larger), so both leave the same divergence
-        // behind; a relative target alone would over-solve it.
-        let mut p = std::mem::take(&mut self.p_correction);
-        self.projection(dt, &mut p, Some(self.projection_scale));
-        self.p_correction = p;
-    }
-
+    ///
     /// Face density: the mean of the two cells; the solver keeps the coefficients 1/ρ_f it
     /// was given and the correction reads them back (one ρ_f in the Poisson operator and
     /// in the correction, so hydrostatics balance exactly).
-    /// `scale`: a larger right-hand-side norm to take the residual target from (see
-    /// `Pressure::solve`). Returns ‖rhs‖₂ of this projection.
-    fn projection(&mut self, dt: f64, p: &mut [f64], scale: Option<f64>) -> f64 {
+    pub fn project(&mut self, dt: f64) {
         let t0 = std::time::Instant::now();
         let g = self.grid;
         if self.has_solids {
@@ -461,8 +433,8 @@ impl Fluid {
                 self.rhs[g.c(i, j)] = -s * div;
             }
         }
-        let norm = self.rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
-        self.pressure.solve(&self.rhs, p, scale);
+        let p = &mut self.p;
+        self.pressure.solve(&self.rhs, p);
         let inv_h = 1.0 / g.h;
         for j in 0..g.ny {
             for i in 1..g.nx {
@@ -479,7 +451,6 @@ impl Fluid {
             }
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
-        norm
     }
 
     /// Largest |∇·u| h (a face-velocity scale) after the projection [m/s].

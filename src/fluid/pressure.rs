@@ -289,9 +289,8 @@ impl Pressure {
 
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
     /// The mean of rhs is removed first (closed box: compatibility).
-    /// The residual target is `tolerance × max(‖rhs‖₂, scale)`: relative to this
-    /// right-hand side, or to a larger one given as `scale`. Returns the CG iterations.
-    pub fn solve(&mut self, rhs: &[f64], p: &mut [f64], scale: Option<f64>) -> usize {
+    /// The residual target is `tolerance × ‖rhs‖₂`. Returns the CG iterations.
+    pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
         let (nx, ny) = (self.levels[0].nx, self.levels[0].ny);
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         // Work in the padded layout of level 0: ghosts stay zero in every vector.
@@ -314,8 +313,7 @@ impl Pressure {
             }
         }
         let (norm_b, mut rr) = (norm_b.sqrt(), rr.sqrt());
-        // Warm start only when it helps: a correction that differs from the last one
-        // (a fresh impulse each step) starts better from zero.
+        // Warm start only when it helps (after an impulsive change, zero can be closer).
         if norm_b < rr {
             for j in 0..ny {
                 for i in 0..nx {
@@ -329,7 +327,7 @@ impl Pressure {
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
         let amax = self.levels[0].max_diag;
         let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
-        let target = (self.tolerance * scale.unwrap_or(0.0).max(norm_b)).max(1e-15 * amax * pmax);
+        let target = (self.tolerance * norm_b).max(1e-15 * amax * pmax);
         let mut it = 0;
         if rr > target {
             self.precondition();
@@ -449,7 +447,7 @@ mod tests {
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         rhs.iter_mut().for_each(|x| *x -= mean);
         let mut x = vec![0.0; nx * ny];
-        let it = p.solve(&rhs, &mut x, None);
+        let it = p.solve(&rhs, &mut x);
         assert!(p.last_residual <= 1e-10, "residual {}", p.last_residual);
         assert!(it < 40, "{it} iterations");
     }
