@@ -5,13 +5,31 @@
 //! this is what keeps heavy-liquid momentum from being dumped into light gas cells (the
 //! blow-ups of non-conservative schemes after the dam-break wall impact).
 //!
-//!   (ρu)ⁿ⁺¹ = ρⁿ_u uⁿ − Σ_faces M_f ũ_f,    uⁿ⁺¹ = (ρu)ⁿ⁺¹ / ρⁿ⁺¹_u
+//! The transport is split exactly as the VOF's (Weymouth & Yue): one sweep per direction,
+//! in the VOF's order, each going from the cell densities before that VOF sweep (ρⁿ, then
+//! ρ* of the intermediate φ*) to those after it (ρ*, then ρⁿ⁺¹):
 //!
-//! M_f: the mass per unit depth through a face of the u- (or v-) control volume over the
-//! step, the mean of the two cell-face mass fluxes it spans; ũ_f: u at that face from a
-//! van Leer limited upwind-biased interpolation (second order, bounded).
+//!   m_a u_a = m_b u_b − Σ_faces M_f ũ_f + S u_b,   S = m_a − m_b + Σ_faces M_f,
+//!   i.e.  u_a = u_b − Σ_faces M_f (ũ_f − u_b) / m_a
+//!
+//! M_f: the mass per unit depth through a face of the u- (or v-) control volume in the
+//! sweep, the mean of the two cell-face mass fluxes it spans (liquid from the VOF sweep,
+//! gas the rest of the volume); m_b, m_a: the control volume's mass (mean of its two cells)
+//! before and after the sweep; S: the mass the sweep's dilatation term c(σ₊ − σ₋) adds
+//! (W&Y's c-term, which the two sweeps cancel), carried at the control volume's own
+//! velocity as W&Y carry a tracer; ũ_f: u at that face, upwind or van Leer (below).
+//! Why split: in an unsplit update with uⁿ and mⁿ, liquid that enters a nearly empty gas
+//! control volume in the first VOF sweep and leaves it in the second is carried out with
+//! the control volume's own gas velocity while it came in with the liquid's; the self
+//! weight (mⁿ − Σ_out M)/mⁿ⁺¹ of the update goes negative (measured −2 … −8.5 at density
+//! ratio 10000, 64², t = 0.27 s: a CV of mass 0.13 kg/m³·h² passing 0.4–1.3) and the gas
+//! next to the surge front got ±20–55 m/s kicks in one step (26.5 m/s at 64², 29.9 m/s at
+//! 128² before the wall impact). Split, a sweep moves only mass that was there at its
+//! start (a one-dimensional geometric flux, bounded by W&Y's per-direction CFL ≤ ½): the
+//! same runs stay at the surge's 3.4 m/s.
 
 use super::grid::Grid;
+use super::vof::Vof;
 
 /// van Leer limiter ψ(r) = (r + |r|)/(1 + |r|).
 #[inline]
@@ -69,78 +87,111 @@ pub struct Momentum {
     /// Mass fluxes through cell faces over the step [kg/m³ × fraction of h²].
     mass_x: Vec<f64>,
     mass_y: Vec<f64>,
-    u_new: Vec<f64>,
-    v_new: Vec<f64>,
-    /// Density of each u- and v-control volume before the step (mean of its two cells).
+    /// Cell densities between the two sweeps (from the VOF's intermediate φ).
+    rho_mid: Vec<f64>,
+    /// Density of each u- and v-control volume before the sweep (mean of its two cells).
     rho_u: Vec<f64>,
     rho_v: Vec<f64>,
-    /// Momentum fluxes, each face of a control volume computed once: at cell centres
-    /// (nx·ny) and at cell corners ((nx+1)·(ny+1); zero on the walls).
+    /// Momentum fluxes M ũ and mass fluxes M through the control-volume faces of one
+    /// sweep, each face computed once: at cell centres (nx·ny) and at cell corners
+    /// ((nx+1)·(ny+1); zero on the walls).
     flux_a: Vec<f64>,
+    mass_a: Vec<f64>,
     flux_b: Vec<f64>,
+    mass_b: Vec<f64>,
 }
 
 impl Momentum {
     pub fn new(g: &Grid) -> Self {
+        let corners = (g.nx + 1) * (g.ny + 1);
         Momentum {
             mass_x: vec![0.0; g.u_faces()],
             mass_y: vec![0.0; g.v_faces()],
-            u_new: vec![0.0; g.u_faces()],
-            v_new: vec![0.0; g.v_faces()],
+            rho_mid: vec![0.0; g.cells()],
             rho_u: vec![0.0; g.u_faces()],
             rho_v: vec![0.0; g.v_faces()],
             flux_a: vec![0.0; g.cells()],
-            flux_b: vec![0.0; (g.nx + 1) * (g.ny + 1)],
+            mass_a: vec![0.0; g.cells()],
+            flux_b: vec![0.0; corners],
+            mass_b: vec![0.0; corners],
         }
     }
 
-    /// Advances u, v by the advection term over `dt`, given the VOF liquid fluxes of the
-    /// step and the cell densities before (`rho_old`) and after (`rho_new`) it.
+    /// Advances u, v by the advection term over `dt`, given the VOF step (its liquid
+    /// fluxes, sweep order and intermediate φ) and the cell densities before (`rho_old`)
+    /// and after (`rho_new`) it.
     #[allow(clippy::too_many_arguments)]
     pub fn advect(
         &mut self,
         g: &Grid,
         u: &mut [f64],
         v: &mut [f64],
-        liquid_flux_x: &[f64],
-        liquid_flux_y: &[f64],
+        vof: &Vof,
         rho_old: &[f64],
         rho_new: &[f64],
         rho_liquid: f64,
         rho_gas: f64,
         dt: f64,
     ) {
-        let (nx, ny) = (g.nx, g.ny);
         let k = dt / g.h;
         let band = SINGLE_PHASE * (rho_liquid - rho_gas);
         let pure = (rho_gas + band, rho_liquid - band);
-        // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume.
-        for f in 0..g.u_faces() {
-            let sigma = u[f] * k;
-            self.mass_x[f] = rho_liquid * liquid_flux_x[f] + rho_gas * (sigma - liquid_flux_x[f]);
+        // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume
+        // (both from the advecting velocity uⁿ, before either sweep changes u, v).
+        for ((m, &vel), &fl) in self.mass_x.iter_mut().zip(u.iter()).zip(&vof.flux_x) {
+            *m = rho_liquid * fl + rho_gas * (vel * k - fl);
         }
-        for f in 0..g.v_faces() {
-            let sigma = v[f] * k;
-            self.mass_y[f] = rho_liquid * liquid_flux_y[f] + rho_gas * (sigma - liquid_flux_y[f]);
+        for ((m, &vel), &fl) in self.mass_y.iter_mut().zip(v.iter()).zip(&vof.flux_y) {
+            *m = rho_liquid * fl + rho_gas * (vel * k - fl);
         }
+        for (r, &f) in self.rho_mid.iter_mut().zip(&vof.phi_mid) {
+            *r = rho_gas + (rho_liquid - rho_gas) * f;
+        }
+        let rho_mid = std::mem::take(&mut self.rho_mid);
+        if vof.last_x_first {
+            self.sweep_x(g, u, v, rho_old, &rho_mid, pure);
+            self.sweep_y(g, u, v, &rho_mid, rho_new, pure);
+        } else {
+            self.sweep_y(g, u, v, rho_old, &rho_mid, pure);
+            self.sweep_x(g, u, v, &rho_mid, rho_new, pure);
+        }
+        self.rho_mid = rho_mid;
+    }
+
+    /// Control-volume densities before a sweep, for the single-phase switch.
+    fn cv_densities(&mut self, g: &Grid, rho: &[f64]) {
+        let (nx, ny) = (g.nx, g.ny);
         for j in 0..ny {
             for i in 0..=nx {
                 let (a, b) = (i.saturating_sub(1), i.min(nx - 1));
-                self.rho_u[g.u(i, j)] = 0.5 * (rho_old[g.c(a, j)] + rho_old[g.c(b, j)]);
+                self.rho_u[g.u(i, j)] = 0.5 * (rho[g.c(a, j)] + rho[g.c(b, j)]);
             }
         }
         for j in 0..=ny {
             for i in 0..nx {
                 let (a, b) = (j.saturating_sub(1), j.min(ny - 1));
-                self.rho_v[g.v(i, j)] = 0.5 * (rho_old[g.c(i, a)] + rho_old[g.c(i, b)]);
+                self.rho_v[g.v(i, j)] = 0.5 * (rho[g.c(i, a)] + rho[g.c(i, b)]);
             }
         }
+    }
 
+    /// The x-sweep: the x-fluxes of the u- and v-control volumes, their masses going from
+    /// `rho_b` (cells before the VOF's x-sweep) to `rho_a` (after it).
+    fn sweep_x(
+        &mut self,
+        g: &Grid,
+        u: &mut [f64],
+        v: &mut [f64],
+        rho_b: &[f64],
+        rho_a: &[f64],
+        pure: (f64, f64),
+    ) {
+        let (nx, ny) = (g.nx, g.ny);
+        self.cv_densities(g, rho_b);
         let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
         let stride = nx + 1;
-
-        // u control volumes (interior faces i = 1..nx-1, spanning cells i-1 and i).
-        // x-fluxes at cell centres, each computed once and shared by its two neighbours.
+        // u control volumes (interior faces i = 1..nx-1, spanning cells i-1 and i):
+        // fluxes at cell centres, each computed once and shared by its two neighbours.
         for j in 0..ny {
             for c in 0..nx {
                 let m = 0.5 * (self.mass_x[g.u(c, j)] + self.mass_x[g.u(c + 1, j)]);
@@ -153,51 +204,20 @@ impl Momentum {
                     face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0), pure)
                 };
                 self.flux_a[g.c(c, j)] = m * val;
+                self.mass_a[g.c(c, j)] = m;
             }
         }
-        // y-fluxes at the corners (i, row); zero on the floor and lid
-        for row in 1..ny {
-            for i in 1..nx {
-                let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
-                let uc = |b: isize| u[g.u(i, ci(b, ny - 1))];
-                let rc = |b: isize| self.rho_u[g.u(i, ci(b, ny - 1))];
-                let (r0, r1) = (row as isize - 1, row as isize);
-                let val = if m >= 0.0 {
-                    face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1), pure)
-                } else {
-                    face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0), pure)
-                };
-                self.flux_b[row * stride + i] = m * val;
-            }
-        }
-        self.u_new.copy_from_slice(u);
         for j in 0..ny {
             for i in 1..nx {
-                let out = self.flux_a[g.c(i, j)] - self.flux_a[g.c(i - 1, j)]
-                    + self.flux_b[(j + 1) * stride + i]
-                    - self.flux_b[j * stride + i];
-                let m_old = 0.5 * (rho_old[g.c(i - 1, j)] + rho_old[g.c(i, j)]);
-                let m_new = 0.5 * (rho_new[g.c(i - 1, j)] + rho_new[g.c(i, j)]);
-                self.u_new[g.u(i, j)] = (m_old * u[g.u(i, j)] - out) / m_new;
+                let (w, e) = (g.c(i - 1, j), g.c(i, j));
+                let f = g.u(i, j);
+                let m_after = 0.5 * (rho_a[w] + rho_a[e]);
+                let out =
+                    (self.flux_a[e] - self.flux_a[w]) - (self.mass_a[e] - self.mass_a[w]) * u[f];
+                u[f] -= out / m_after;
             }
         }
-
-        // v control volumes (interior faces j = 1..ny-1, spanning cells j-1 and j).
-        for c in 0..ny {
-            for i in 0..nx {
-                let m = 0.5 * (self.mass_y[g.v(i, c)] + self.mass_y[g.v(i, c + 1)]);
-                let vf = |b: isize| v[g.v(i, ci(b, ny))];
-                let rf = |b: isize| self.rho_v[g.v(i, ci(b, ny))];
-                let (c0, c1) = (c as isize, c as isize + 1);
-                let val = if m >= 0.0 {
-                    face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1), pure)
-                } else {
-                    face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0), pure)
-                };
-                self.flux_a[g.c(i, c)] = m * val;
-            }
-        }
-        // x-fluxes at the corners (col, j); zero on the side walls
+        // v control volumes: fluxes at the corners (col, j); zero on the side walls.
         for j in 1..ny {
             for col in 1..nx {
                 let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
@@ -210,20 +230,88 @@ impl Momentum {
                     face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0), pure)
                 };
                 self.flux_b[j * stride + col] = m * val;
+                self.mass_b[j * stride + col] = m;
             }
         }
-        self.v_new.copy_from_slice(v);
         for j in 1..ny {
             for i in 0..nx {
-                let out = self.flux_a[g.c(i, j)] - self.flux_a[g.c(i, j - 1)]
-                    + self.flux_b[j * stride + i + 1]
-                    - self.flux_b[j * stride + i];
-                let m_old = 0.5 * (rho_old[g.c(i, j - 1)] + rho_old[g.c(i, j)]);
-                let m_new = 0.5 * (rho_new[g.c(i, j - 1)] + rho_new[g.c(i, j)]);
-                self.v_new[g.v(i, j)] = (m_old * v[g.v(i, j)] - out) / m_new;
+                let f = g.v(i, j);
+                let m_after = 0.5 * (rho_a[g.c(i, j - 1)] + rho_a[g.c(i, j)]);
+                let (w, e) = (j * stride + i, j * stride + i + 1);
+                let out =
+                    (self.flux_b[e] - self.flux_b[w]) - (self.mass_b[e] - self.mass_b[w]) * v[f];
+                v[f] -= out / m_after;
             }
         }
-        u.copy_from_slice(&self.u_new);
-        v.copy_from_slice(&self.v_new);
+    }
+
+    /// The y-sweep: the y-fluxes of the u- and v-control volumes, their masses going from
+    /// `rho_b` (cells before the VOF's y-sweep) to `rho_a` (after it).
+    fn sweep_y(
+        &mut self,
+        g: &Grid,
+        u: &mut [f64],
+        v: &mut [f64],
+        rho_b: &[f64],
+        rho_a: &[f64],
+        pure: (f64, f64),
+    ) {
+        let (nx, ny) = (g.nx, g.ny);
+        self.cv_densities(g, rho_b);
+        let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
+        let stride = nx + 1;
+        // u control volumes: fluxes at the corners (i, row); zero on the floor and lid.
+        for row in 1..ny {
+            for i in 1..nx {
+                let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
+                let uc = |b: isize| u[g.u(i, ci(b, ny - 1))];
+                let rc = |b: isize| self.rho_u[g.u(i, ci(b, ny - 1))];
+                let (r0, r1) = (row as isize - 1, row as isize);
+                let val = if m >= 0.0 {
+                    face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1), pure)
+                } else {
+                    face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0), pure)
+                };
+                self.flux_b[row * stride + i] = m * val;
+                self.mass_b[row * stride + i] = m;
+            }
+        }
+        for j in 0..ny {
+            for i in 1..nx {
+                let f = g.u(i, j);
+                let m_after = 0.5 * (rho_a[g.c(i - 1, j)] + rho_a[g.c(i, j)]);
+                let (s, n) = (j * stride + i, (j + 1) * stride + i);
+                let out =
+                    (self.flux_b[n] - self.flux_b[s]) - (self.mass_b[n] - self.mass_b[s]) * u[f];
+                u[f] -= out / m_after;
+            }
+        }
+        // v control volumes (interior faces j = 1..ny-1, spanning cells j-1 and j):
+        // fluxes at cell centres.
+        for c in 0..ny {
+            for i in 0..nx {
+                let m = 0.5 * (self.mass_y[g.v(i, c)] + self.mass_y[g.v(i, c + 1)]);
+                let vf = |b: isize| v[g.v(i, ci(b, ny))];
+                let rf = |b: isize| self.rho_v[g.v(i, ci(b, ny))];
+                let (c0, c1) = (c as isize, c as isize + 1);
+                let val = if m >= 0.0 {
+                    face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1), pure)
+                } else {
+                    face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0), pure)
+                };
+                self.flux_a[g.c(i, c)] = m * val;
+                self.mass_a[g.c(i, c)] = m;
+            }
+        }
+        for j in 1..ny {
+            for i in 0..nx {
+                let f = g.v(i, j);
+                let (s, n) = (g.c(i, j - 1), g.c(i, j));
+                let m_after = 0.5 * (rho_a[s] + rho_a[n]);
+                let out =
+                    (self.flux_a[n] - self.flux_a[s]) - (self.mass_a[n] - self.mass_a[s]) * v[f];
+                v[f] -= out / m_after;
+            }
+        }
     }
 }

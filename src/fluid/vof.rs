@@ -79,6 +79,10 @@ pub struct Vof {
     /// Liquid fraction flux through each face in the last step (fraction of h²).
     pub flux_x: Vec<f64>,
     pub flux_y: Vec<f64>,
+    /// φ between the two sweeps of the last step, and whether that step swept x first:
+    /// the momentum advection repeats the split on the same intermediate masses.
+    pub phi_mid: Vec<f64>,
+    pub last_x_first: bool,
     x_first: bool,
 }
 
@@ -91,6 +95,8 @@ impl Vof {
             compress: vec![0.0; g.cells()],
             flux_x: vec![0.0; g.u_faces()],
             flux_y: vec![0.0; g.v_faces()],
+            phi_mid: vec![0.0; g.cells()],
+            last_x_first: true,
             x_first: true,
         }
     }
@@ -199,14 +205,12 @@ impl Vof {
         for (c, &f) in self.compress.iter_mut().zip(phi.iter()) {
             *c = if f > 0.5 { 1.0 } else { 0.0 };
         }
-        if self.x_first {
-            self.sweep(g, phi, u, dt, true);
-            self.sweep(g, phi, v, dt, false);
-        } else {
-            self.sweep(g, phi, v, dt, false);
-            self.sweep(g, phi, u, dt, true);
-        }
-        self.x_first = !self.x_first;
+        let x_first = self.x_first;
+        self.sweep(g, phi, if x_first { u } else { v }, dt, x_first);
+        self.phi_mid.copy_from_slice(phi);
+        self.sweep(g, phi, if x_first { v } else { u }, dt, !x_first);
+        self.last_x_first = x_first;
+        self.x_first = !x_first;
     }
 }
 
