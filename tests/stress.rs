@@ -2,9 +2,9 @@
 //! particles, spring stiffness up to 1e7, a particle thrown at 20 m/s at a wall and at
 //! another particle (no tunnelling), a CFL number set too high, randomized scenes as
 //! property tests, a failure provoked on purpose (diagnosis and valid outputs), and, behind
-//! `#[ignore]` (`cargo test --release --test stress -- --ignored --nocapture`), the long
-//! runs: a 10-second sloshing run with particles and the dam break's `max_speed` at 128²
-//! and 256² to t = 1 s.
+//! a 10-second sloshing run with particles (about 7 s), and, behind `#[ignore]`
+//! (`cargo test --release --test stress -- --ignored --nocapture`), the long runs that
+//! fail today: the dam break's `max_speed` at 128² and 256² to t = 1 s.
 //!
 //! Every check is made after every step (not only at the output frames). Numbers measured
 //! with these tests are in docs/validation.md, "Stability under stress".
@@ -369,12 +369,8 @@ fn density_ratios_1000_and_10000_with_heavy_and_light_disks() {
                 "phi out of [0, 1]: [{lo}, {hi}]"
             );
             // physical: the surge before the wall impact is ≈ 3.5 m/s; a disk falling 0.6 m
-            // in gas reaches ≈ 2.4 m/s. At 10000:1 the gas above the collapsing column
-            // spikes to ≈ 24 m/s for a step or two (without particles too: the ignored test
-            // `gas_speed_stays_physical_at_density_ratio_10000`); asserted there, here only
-            // that nothing blows up.
-            let limit = if ratio > 1000.0 { 50.0 } else { 10.0 };
-            assert!(st.max_speed < limit, "fluid speed {} m/s", st.max_speed);
+            // in gas reaches ≈ 2.4 m/s.
+            assert!(st.max_speed < 10.0, "fluid speed {} m/s", st.max_speed);
             assert!(st.max_particle_speed < 10.0);
             assert!(
                 st.wall_overlap < 0.1,
@@ -523,10 +519,12 @@ fn where_fastest(sim: &Simulation) -> (f64, usize, usize, f64, f64) {
 }
 
 #[test]
-#[ignore = "fails: at 10000:1 the gas above the collapsing column spikes to 24.6 m/s before the wall \
-            impact (64²: t = 0.272 s, cell (27, 13); 128²: t = 0.233 s, cell (47, 34)) (src/fluid)"]
 fn gas_speed_stays_physical_at_density_ratio_10000() {
     // The dam break without particles, gas 0.1 kg/m³; the surge is 3.4 m/s at t = 0.3 s.
+    // Measured: the largest speed anywhere is the surge front's, 3.43 m/s (64²) and
+    // 3.48 m/s (128²). Before momentum was advected in the VOF's two sweeps, liquid passing
+    // through a nearly empty gas control volume within one step gave 26.5 / 29.9 m/s here.
+    // 10 m/s: the issue's bound, about 3× the surge.
     let mut worst = Vec::new();
     for n in [64, 128] {
         let cells = format!("fluid.cells=[{n},{n}]");
@@ -1031,10 +1029,10 @@ proptest! {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Long runs (`cargo test --release --test stress -- --ignored --nocapture`)
+// Long runs: the sloshing run, and (ignored) the dam break to t = 1 s
+// (`cargo test --release --test stress -- --ignored --nocapture`)
 
 #[test]
-#[ignore = "long: 10 s of sloshing at 64² (about 20 s)"]
 fn ten_seconds_of_sloshing_with_particles() {
     let text = r#"
 title = "sloshing: a step of liquid collapses and sloshes between the walls, with 3 disks"
@@ -1172,14 +1170,18 @@ fn dam_break_max_speed(n: usize) {
 }
 
 #[test]
-#[ignore = "long, and fails today: the dam break at 128² to t = 1 s (15 s) reaches 25.6 m/s in the gas \
-            after the wall impact (t = 0.687 s, cell (0, 117); issue 7 asks < 10 m/s)"]
+#[ignore = "long (7 s), and fails: at 128² the gas reaches 19.4 m/s at t = 0.960 s in cell (5, 9), \
+            where a plunging wave closes a gas pocket against the left wall and the floor and the \
+            gas is expelled through a closing gap (≤ 7.8 m/s, the liquid's run-up speed, outside \
+            such bursts; docs/validation.md, stress)"]
 fn dam_break_max_speed_stays_below_10_m_s_at_128() {
     dam_break_max_speed(128);
 }
 
 #[test]
-#[ignore = "long (4.5 minutes), and fails today: 43.8 m/s in the gas at t = 0.933 s, cell (15, 30)"]
+#[ignore = "long (1.5 minutes), and fails: at 256² the gas reaches 38.0 m/s at t = 0.722 s in cell (6, 28) \
+            (a gap closing over a gas pocket) and 14–15 m/s at t = 0.40–0.45 s in the wake of a liquid \
+            bulge on the run-up sheet (the liquid itself reaches 8.4 m/s); docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_256() {
     dam_break_max_speed(256);
 }
