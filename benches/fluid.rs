@@ -2,7 +2,10 @@
 //! solve, warm-started from the previous step's pressure, with its set-up and velocity
 //! correction) on the same states. The per-phase split over a whole run comes from
 //! `cargo run --release --bin fluid_profile`. Numbers: docs/performance.md.
-use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BatchSize, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
+};
 use sieveflow::case;
 use sieveflow::fluid::Fluid;
 use std::path::Path;
@@ -21,12 +24,17 @@ fn dam_break(n: usize) -> Fluid {
     f
 }
 
-fn fluid_step(c: &mut Criterion) {
-    let mut group = c.benchmark_group("fluid_step");
+/// 10 samples over 4 s after 1 s of warm-up: the grids up to 512² fit in that.
+fn configure(group: &mut BenchmarkGroup<'_, WallTime>) {
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(4))
         .warm_up_time(Duration::from_secs(1));
+}
+
+fn fluid_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fluid_step");
+    configure(&mut group);
     for n in [64, 128, 256, 512] {
         let mut f = dam_break(n);
         group.throughput(Throughput::Elements((n * n) as u64));
@@ -44,10 +52,7 @@ fn fluid_step(c: &mut Criterion) {
 /// the timing, so every sample solves the same warm-started problem.
 fn projection(c: &mut Criterion) {
     let mut group = c.benchmark_group("projection");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(4))
-        .warm_up_time(Duration::from_secs(1));
+    configure(&mut group);
     for n in [64, 128, 256, 512] {
         let mut f = dam_break(n);
         let dt = f.stable_dt().min(1e-3);

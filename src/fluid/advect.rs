@@ -72,6 +72,17 @@ fn face_value(
     }
 }
 
+/// The face value upwind of the mass flux `m`, for the face between positions 1 and 2 of
+/// the four velocities `w` along the flux direction (CV densities `r` at 1 and 2).
+#[inline]
+fn upwind_value(m: f64, w: [f64; 4], r: [f64; 2], pure: (f64, f64)) -> f64 {
+    if m >= 0.0 {
+        face_value(w[0], w[1], w[2], r[0], r[1], pure)
+    } else {
+        face_value(w[3], w[2], w[1], r[1], r[0], pure)
+    }
+}
+
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind.
 #[inline]
 fn limited(far: f64, up: f64, down: f64) -> f64 {
@@ -198,11 +209,12 @@ impl Momentum {
                 let uf = |a: isize| u[g.u(ci(a, nx), j)];
                 let rf = |a: isize| self.rho_u[g.u(ci(a, nx), j)];
                 let (c0, c1) = (c as isize, c as isize + 1);
-                let val = if m >= 0.0 {
-                    face_value(uf(c0 - 1), uf(c0), uf(c1), rf(c0), rf(c1), pure)
-                } else {
-                    face_value(uf(c1 + 1), uf(c1), uf(c0), rf(c1), rf(c0), pure)
-                };
+                let val = upwind_value(
+                    m,
+                    [uf(c0 - 1), uf(c0), uf(c1), uf(c1 + 1)],
+                    [rf(c0), rf(c1)],
+                    pure,
+                );
                 self.flux_a[g.c(c, j)] = m * val;
                 self.mass_a[g.c(c, j)] = m;
             }
@@ -224,11 +236,12 @@ impl Momentum {
                 let vc = |a: isize| v[g.v(ci(a, nx - 1), j)];
                 let rc = |a: isize| self.rho_v[g.v(ci(a, nx - 1), j)];
                 let (c0, c1) = (col as isize - 1, col as isize);
-                let val = if m >= 0.0 {
-                    face_value(vc(c0 - 1), vc(c0), vc(c1), rc(c0), rc(c1), pure)
-                } else {
-                    face_value(vc(c1 + 1), vc(c1), vc(c0), rc(c1), rc(c0), pure)
-                };
+                let val = upwind_value(
+                    m,
+                    [vc(c0 - 1), vc(c0), vc(c1), vc(c1 + 1)],
+                    [rc(c0), rc(c1)],
+                    pure,
+                );
                 self.flux_b[j * stride + col] = m * val;
                 self.mass_b[j * stride + col] = m;
             }
@@ -267,11 +280,12 @@ impl Momentum {
                 let uc = |b: isize| u[g.u(i, ci(b, ny - 1))];
                 let rc = |b: isize| self.rho_u[g.u(i, ci(b, ny - 1))];
                 let (r0, r1) = (row as isize - 1, row as isize);
-                let val = if m >= 0.0 {
-                    face_value(uc(r0 - 1), uc(r0), uc(r1), rc(r0), rc(r1), pure)
-                } else {
-                    face_value(uc(r1 + 1), uc(r1), uc(r0), rc(r1), rc(r0), pure)
-                };
+                let val = upwind_value(
+                    m,
+                    [uc(r0 - 1), uc(r0), uc(r1), uc(r1 + 1)],
+                    [rc(r0), rc(r1)],
+                    pure,
+                );
                 self.flux_b[row * stride + i] = m * val;
                 self.mass_b[row * stride + i] = m;
             }
@@ -294,11 +308,12 @@ impl Momentum {
                 let vf = |b: isize| v[g.v(i, ci(b, ny))];
                 let rf = |b: isize| self.rho_v[g.v(i, ci(b, ny))];
                 let (c0, c1) = (c as isize, c as isize + 1);
-                let val = if m >= 0.0 {
-                    face_value(vf(c0 - 1), vf(c0), vf(c1), rf(c0), rf(c1), pure)
-                } else {
-                    face_value(vf(c1 + 1), vf(c1), vf(c0), rf(c1), rf(c0), pure)
-                };
+                let val = upwind_value(
+                    m,
+                    [vf(c0 - 1), vf(c0), vf(c1), vf(c1 + 1)],
+                    [rf(c0), rf(c1)],
+                    pure,
+                );
                 self.flux_a[g.c(i, c)] = m * val;
                 self.mass_a[g.c(i, c)] = m;
             }
