@@ -11,23 +11,73 @@
 //! (red-black before, black-red after, so the V-cycle is a symmetric preconditioner). The
 //! coarsest level (≤ 2 cells a side, or odd) gets symmetric Gauss–Seidel sweeps.
 
-/// One multigrid level. Vectors are padded with a ring of ghost cells (stride nx + 2) so
-/// the stencil needs no branches; wall faces have coefficient 0, so ghosts never matter.
+use std::ops::{Add, Mul, Sub};
+
+/// (A x)_c = Σ_f a_f (x_c − x_nb) on the padded layout (stride `s`): `ax[c]` is the east face
+/// of cell c (its west face `ax[c − 1]`), `ay[c]` the north face (south: `ay[c − s]`). The
+/// hot loop of the solver, in f64 for CG and in f32 for the V-cycle.
+#[inline(always)]
+fn stencil<T>(ax: &[T], ay: &[T], x: &[T], c: usize, s: usize) -> T
+where
+    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T>,
+{
+    debug_assert!(c > s && c + s + 1 < x.len() && x.len() == ax.len() && x.len() == ay.len());
+    // SAFETY: every vector of a level has (nx + 2)(ny + 2) entries and c is the padded index
+    // of an interior cell (row 1..=ny, column 1..=nx), so c − s ≥ 1 and c + s ≤ len − 2:
+    // all nine reads are in bounds (checked in debug builds above).
+    unsafe {
+        let xc = *x.get_unchecked(c);
+        *ax.get_unchecked(c - 1) * (xc - *x.get_unchecked(c - 1))
+            + *ax.get_unchecked(c) * (xc - *x.get_unchecked(c + 1))
+            + *ay.get_unchecked(c - s) * (xc - *x.get_unchecked(c - s))
+            + *ay.get_unchecked(c) * (xc - *x.get_unchecked(c + s))
+    }
+}
+
+/// Padded index of cell (i, j) on an nx-wide level: a ring of ghost cells (stride nx + 2)
+/// so the stencil needs no branches; wall faces have coefficient 0, so ghosts never matter.
+#[inline]
+fn padded(nx: usize, i: usize, j: usize) -> usize {
+    (j + 1) * (nx + 2) + i + 1
+}
+
+/// The finest operator in f64, the one CG solves and the velocity correction uses.
+#[derive(Clone)]
+struct Operator {
+    nx: usize,
+    ny: usize,
+    /// Face coefficients 1/ρ_f (see [`stencil`]); 0 on the walls and in the ghosts. One
+    /// value per face: half the coefficient traffic of four per cell.
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    /// Largest diagonal entry Σ_f a_f (the operator's scale).
+    max_diag: f64,
+}
+
+impl Operator {
+    /// out = A x over the interior cells.
+    fn apply(&self, x: &[f64], out: &mut [f64]) {
+        let s = self.nx + 2;
+        for j in 0..self.ny {
+            let row = padded(self.nx, 0, j);
+            for c in row..row + self.nx {
+                out[c] = stencil(&self.ax, &self.ay, x, c, s);
+            }
+        }
+    }
+}
+
+/// One multigrid level of the preconditioner, in f32: the V-cycle only has to approximate
+/// A⁻¹, and half the bytes is what its memory-bound sweeps need (CG stays in f64).
 #[derive(Clone)]
 struct Level {
     nx: usize,
     ny: usize,
-    /// Face coefficients 1/ρ_f, padded index: `ax[c]` on the east face of cell c (its west
-    /// face is `ax[c − 1]`), `ay[c]` on the north face (south: `ay[c − stride]`); 0 on the
-    /// walls and in the ghosts. One value per face: half the coefficient traffic of four
-    /// per cell.
-    ax: Vec<f64>,
-    ay: Vec<f64>,
-    inv_diag: Vec<f64>,
-    /// Largest diagonal entry Σ_f a_f (the operator's scale).
-    max_diag: f64,
-    x: Vec<f64>,
-    b: Vec<f64>,
+    ax: Vec<f32>,
+    ay: Vec<f32>,
+    inv_diag: Vec<f32>,
+    x: Vec<f32>,
+    b: Vec<f32>,
 }
 
 impl Level {
@@ -39,7 +89,6 @@ impl Level {
             ax: vec![0.0; n],
             ay: vec![0.0; n],
             inv_diag: vec![0.0; n],
-            max_diag: 0.0,
             x: vec![0.0; n],
             b: vec![0.0; n],
         }
@@ -50,20 +99,17 @@ impl Level {
         self.nx + 2
     }
 
-    /// Padded index of cell (i, j).
     #[inline]
     fn at(&self, i: usize, j: usize) -> usize {
-        (j + 1) * (self.nx + 2) + i + 1
+        padded(self.nx, i, j)
     }
 
     fn update_diag(&mut self) {
         let s = self.stride();
-        self.max_diag = 0.0;
         for j in 0..self.ny {
             for i in 0..self.nx {
                 let c = self.at(i, j);
                 let d = self.ax[c - 1] + self.ax[c] + self.ay[c - s] + self.ay[c];
-                self.max_diag = self.max_diag.max(d);
                 // A cell with no open face would be singular on its own; never happens in
                 // a connected box, the guard keeps the smoother finite.
                 self.inv_diag[c] = if d > 0.0 { 1.0 / d } else { 0.0 };
@@ -71,32 +117,9 @@ impl Level {
         }
     }
 
-    /// (A x)_c = Σ_f a_f (x_c − x_nb). The hot loop of the solver: called only with c an
-    /// interior cell of the padded layout, so c ± 1 and c ± stride are in bounds.
     #[inline(always)]
-    fn apply_at(&self, x: &[f64], c: usize) -> f64 {
-        let s = self.stride();
-        debug_assert!(c > s && c + s + 1 < x.len() && x.len() == self.ax.len());
-        // SAFETY: every vector of a level has (nx + 2)(ny + 2) entries and c is the padded
-        // index of an interior cell (row 1..=ny, column 1..=nx), so c − s ≥ 1 and
-        // c + s ≤ len − 2: all nine reads are in bounds (checked in debug builds above).
-        unsafe {
-            let xc = *x.get_unchecked(c);
-            *self.ax.get_unchecked(c - 1) * (xc - *x.get_unchecked(c - 1))
-                + *self.ax.get_unchecked(c) * (xc - *x.get_unchecked(c + 1))
-                + *self.ay.get_unchecked(c - s) * (xc - *x.get_unchecked(c - s))
-                + *self.ay.get_unchecked(c) * (xc - *x.get_unchecked(c + s))
-        }
-    }
-
-    /// out = A x over the interior cells.
-    fn apply(&self, x: &[f64], out: &mut [f64]) {
-        for j in 0..self.ny {
-            let row = self.at(0, j);
-            for c in row..row + self.nx {
-                out[c] = self.apply_at(x, c);
-            }
-        }
+    fn residual_at(&self, c: usize) -> f32 {
+        self.b[c] - stencil(&self.ax, &self.ay, &self.x, c, self.stride())
     }
 
     /// Gauss–Seidel update of the cells of `colour` ((i + j) % 2) in row j.
@@ -107,7 +130,7 @@ impl Level {
         let mut c = row + (j + colour) % 2;
         while c < row + self.nx {
             // x_c ← (b_c + Σ_f a_f x_nb) / Σ_f a_f, the residual form without x_c itself.
-            // SAFETY: c is an interior cell of the padded layout (see `apply_at`).
+            // SAFETY: c is an interior cell of the padded layout (see `stencil`).
             unsafe {
                 let x = &self.x;
                 let sum = *self.b.get_unchecked(c)
@@ -139,6 +162,7 @@ impl Level {
 
 #[derive(Clone)]
 pub struct Pressure {
+    op: Operator,
     levels: Vec<Level>,
     // CG work vectors, padded layout of the finest level
     xp: Vec<f64>,
@@ -169,6 +193,13 @@ impl Pressure {
         }
         let n = (nx + 2) * (ny + 2);
         Pressure {
+            op: Operator {
+                nx,
+                ny,
+                ax: vec![0.0; n],
+                ay: vec![0.0; n],
+                max_diag: 0.0,
+            },
             levels,
             xp: vec![0.0; n],
             r: vec![0.0; n],
@@ -184,37 +215,47 @@ impl Pressure {
     /// Sets the coefficient 1/ρ_f of the x-face west of cell (i, j), i in 1..nx.
     #[inline]
     pub fn set_x_face(&mut self, i: usize, j: usize, a: f64) {
-        let l = &mut self.levels[0];
-        let w = l.at(i - 1, j);
-        l.ax[w] = a;
+        self.op.ax[padded(self.op.nx, i - 1, j)] = a;
     }
 
     /// Sets the coefficient 1/ρ_f of the y-face south of cell (i, j), j in 1..ny.
     #[inline]
     pub fn set_y_face(&mut self, i: usize, j: usize, a: f64) {
-        let l = &mut self.levels[0];
-        let s = l.at(i, j - 1);
-        l.ay[s] = a;
+        self.op.ay[padded(self.op.nx, i, j - 1)] = a;
     }
 
     /// The coefficient 1/ρ_f of the x-face west of cell (i, j) (as set).
     #[inline]
     pub fn x_face(&self, i: usize, j: usize) -> f64 {
-        let l = &self.levels[0];
-        l.ax[l.at(i - 1, j)]
+        self.op.ax[padded(self.op.nx, i - 1, j)]
     }
 
     /// The coefficient 1/ρ_f of the y-face south of cell (i, j) (as set).
     #[inline]
     pub fn y_face(&self, i: usize, j: usize) -> f64 {
-        let l = &self.levels[0];
-        l.ay[l.at(i, j - 1)]
+        self.op.ay[padded(self.op.nx, i, j - 1)]
     }
 
-    /// Coarse-level coefficients from the finest (call after filling them): a coarse face
-    /// gets the mean of the two fine faces it covers.
+    /// The preconditioner's levels from the operator (call after filling it): level 0 its
+    /// f32 copy, a coarse face the mean of the two fine faces it covers.
     pub fn update_hierarchy(&mut self) {
-        self.levels[0].update_diag();
+        let (op, l0) = (&mut self.op, &mut self.levels[0]);
+        let s = op.nx + 2;
+        op.max_diag = 0.0;
+        for j in 0..op.ny {
+            for i in 0..op.nx {
+                let c = padded(op.nx, i, j);
+                let d = op.ax[c - 1] + op.ax[c] + op.ay[c - s] + op.ay[c];
+                op.max_diag = op.max_diag.max(d);
+            }
+        }
+        for (a, &b) in l0.ax.iter_mut().zip(&op.ax) {
+            *a = b as f32;
+        }
+        for (a, &b) in l0.ay.iter_mut().zip(&op.ay) {
+            *a = b as f32;
+        }
+        l0.update_diag();
         for k in 1..self.levels.len() {
             let (fine, coarse) = self.levels.split_at_mut(k);
             let (f, c) = (&fine[k - 1], &mut coarse[0]);
@@ -234,12 +275,12 @@ impl Pressure {
         }
     }
 
-    /// z = M⁻¹ r: one V-cycle from zero (level 0 borrows r as its b and z as its x: no
-    /// copies).
+    /// z = M⁻¹ r: one V-cycle from zero, in f32.
     fn precondition(&mut self) {
         let nl = self.levels.len();
-        std::mem::swap(&mut self.levels[0].b, &mut self.r);
-        std::mem::swap(&mut self.levels[0].x, &mut self.z);
+        for (b, &r) in self.levels[0].b.iter_mut().zip(&self.r) {
+            *b = r as f32;
+        }
         self.levels[0].x.fill(0.0);
         for k in 0..nl - 1 {
             for _ in 0..SMOOTH {
@@ -254,7 +295,7 @@ impl Pressure {
                 for i in 0..c.nx {
                     let (f00, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j + 1));
                     let cc = c.at(i, j);
-                    c.b[cc] = f.b[f00] - f.apply_at(&f.x, f00) + f.b[f11] - f.apply_at(&f.x, f11);
+                    c.b[cc] = f.residual_at(f00) + f.residual_at(f11);
                 }
             }
             c.x.fill(0.0);
@@ -283,30 +324,31 @@ impl Pressure {
                 f.sweep(1);
             }
         }
-        std::mem::swap(&mut self.levels[0].b, &mut self.r);
-        std::mem::swap(&mut self.levels[0].x, &mut self.z);
+        for (z, &x) in self.z.iter_mut().zip(&self.levels[0].x) {
+            *z = x as f64;
+        }
     }
 
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
     /// The mean of rhs is removed first (closed box: compatibility).
     /// The residual target is `tolerance × ‖rhs‖₂`. Returns the CG iterations.
     pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
-        let (nx, ny) = (self.levels[0].nx, self.levels[0].ny);
+        let (nx, ny) = (self.op.nx, self.op.ny);
+        let s = nx + 2;
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
-        // Work in the padded layout of level 0: ghosts stay zero in every vector.
+        // Work in the padded layout: ghosts stay zero in every vector.
         let mut norm_b = 0.0;
         let mut rr = 0.0;
         for j in 0..ny {
             for i in 0..nx {
-                let c = self.levels[0].at(i, j);
-                self.xp[c] = p[j * nx + i];
+                self.xp[padded(nx, i, j)] = p[j * nx + i];
             }
         }
         for j in 0..ny {
             for i in 0..nx {
-                let c = self.levels[0].at(i, j);
+                let c = padded(nx, i, j);
                 let b = rhs[j * nx + i] - mean;
-                let r = b - self.levels[0].apply_at(&self.xp, c);
+                let r = b - stencil(&self.op.ax, &self.op.ay, &self.xp, c, s);
                 self.r[c] = r;
                 norm_b += b * b;
                 rr += r * r;
@@ -317,7 +359,7 @@ impl Pressure {
         if norm_b < rr {
             for j in 0..ny {
                 for i in 0..nx {
-                    let c = self.levels[0].at(i, j);
+                    let c = padded(nx, i, j);
                     self.xp[c] = 0.0;
                     self.r[c] = rhs[j * nx + i] - mean;
                 }
@@ -325,9 +367,8 @@ impl Pressure {
             rr = norm_b;
         }
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
-        let amax = self.levels[0].max_diag;
         let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
-        let target = (self.tolerance * norm_b).max(1e-15 * amax * pmax);
+        let target = (self.tolerance * norm_b).max(1e-15 * self.op.max_diag * pmax);
         let mut it = 0;
         if rr > target {
             self.precondition();
@@ -335,7 +376,7 @@ impl Pressure {
             let mut rz = dot(&self.r, &self.z);
             while it < MAX_ITERATIONS {
                 it += 1;
-                self.levels[0].apply(&self.d, &mut self.q);
+                self.op.apply(&self.d, &mut self.q);
                 let dq = dot(&self.d, &self.q);
                 if dq <= 0.0 {
                     break;
@@ -356,7 +397,7 @@ impl Pressure {
         }
         for j in 0..ny {
             for i in 0..nx {
-                p[j * nx + i] = self.xp[self.levels[0].at(i, j)];
+                p[j * nx + i] = self.xp[padded(nx, i, j)];
             }
         }
         self.last_iterations = it;
