@@ -9,7 +9,9 @@
 //! Multigrid: cell-centred, 2×2 agglomeration, piecewise-constant transfer, coarse face
 //! coefficient = mean of the two fine faces it covers, red-black Gauss–Seidel smoothing
 //! (red-black before, black-red after, so the V-cycle is a symmetric preconditioner). The
-//! coarsest level (≤ 2 cells a side, or odd) gets symmetric Gauss–Seidel sweeps.
+//! coarsest level (≤ 2 cells a side, or odd) gets symmetric Gauss–Seidel sweeps. The
+//! V-cycle runs in f32 (half the bytes for its memory-bound sweeps); CG, its operator and
+//! the velocity correction are f64.
 
 use std::ops::{Add, Mul, Sub};
 
