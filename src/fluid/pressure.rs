@@ -62,8 +62,8 @@ impl Operator {
         let s = self.nx + 2;
         for j in 0..self.ny {
             let row = padded(self.nx, 0, j);
-            for c in row..row + self.nx {
-                out[c] = stencil(&self.ax, &self.ay, x, c, s);
+            for (c, o) in out.iter_mut().enumerate().skip(row).take(self.nx) {
+                *o = stencil(&self.ax, &self.ay, x, c, s);
             }
         }
     }
