@@ -43,6 +43,42 @@ struct Disk {
     spring: Option<Spring>,
 }
 
+impl Disk {
+    /// End position and velocity after `dt` of free motion (no contact) from (`x`, `v`)
+    /// under a constant acceleration `a_ext`, and the spring–dashpot of a trapping
+    /// particle (Eq. 7, RK4; exact for a moving one).
+    fn free_motion(
+        &self,
+        x: [f64; 2],
+        v: [f64; 2],
+        a_ext: [f64; 2],
+        dt: f64,
+    ) -> ([f64; 2], [f64; 2]) {
+        match (self.anchor, &self.spring) {
+            (Some(a), Some(s)) => {
+                let n = spring::rk4_substeps(s, self.mass, dt);
+                let (xr, ve) = spring::advance_trapping(
+                    [x[0] - a[0], x[1] - a[1]],
+                    v,
+                    s,
+                    self.mass,
+                    a_ext,
+                    dt,
+                    n,
+                );
+                ([xr[0] + a[0], xr[1] + a[1]], ve)
+            }
+            _ => (
+                [
+                    x[0] + v[0] * dt + 0.5 * a_ext[0] * dt * dt,
+                    x[1] + v[1] * dt + 0.5 * a_ext[1] * dt * dt,
+                ],
+                [v[0] + a_ext[0] * dt, v[1] + a_ext[1] * dt],
+            ),
+        }
+    }
+}
+
 /// Who resolves the contacts.
 enum Engine {
     Rapier(Box<PhysicsWorld>),
@@ -378,24 +414,7 @@ impl Bodies {
     /// hydrostatic balance).
     pub fn free_velocity(&self, i: usize, dt: f64) -> [f64; 3] {
         let s = self.state(i);
-        let d = &self.disks[i];
-        let g = self.gravity;
-        let v = match (d.anchor, &d.spring) {
-            (Some(a), Some(sp)) => {
-                let n = spring::rk4_substeps(sp, d.mass, dt);
-                let (_, ve) = spring::advance_trapping(
-                    [s.x - a[0], s.y - a[1]],
-                    [s.vx, s.vy],
-                    sp,
-                    d.mass,
-                    g,
-                    dt,
-                    n,
-                );
-                ve
-            }
-            _ => [s.vx + g[0] * dt, s.vy + g[1] * dt],
-        };
+        let (_, v) = self.disks[i].free_motion([s.x, s.y], [s.vx, s.vy], self.gravity, dt);
         [v[0], v[1], s.omega]
     }
 
@@ -442,28 +461,7 @@ impl Bodies {
             let b = &mut world.bodies[d.handle];
             let (p, v) = (b.translation(), b.linvel());
             let a_ext = [g[0] + f[0] / d.mass, g[1] + f[1] / d.mass];
-            let (x_end, v_end) = match (d.anchor, &d.spring) {
-                (Some(a), Some(s)) => {
-                    let n = spring::rk4_substeps(s, d.mass, dt);
-                    let (xr, ve) = spring::advance_trapping(
-                        [p.x - a[0], p.y - a[1]],
-                        [v.x, v.y],
-                        s,
-                        d.mass,
-                        a_ext,
-                        dt,
-                        n,
-                    );
-                    ([xr[0] + a[0], xr[1] + a[1]], ve)
-                }
-                _ => (
-                    [
-                        p.x + v.x * dt + 0.5 * a_ext[0] * dt * dt,
-                        p.y + v.y * dt + 0.5 * a_ext[1] * dt * dt,
-                    ],
-                    [v.x + a_ext[0] * dt, v.y + a_ext[1] * dt],
-                ),
-            };
+            let (x_end, v_end) = d.free_motion([p.x, p.y], [v.x, v.y], a_ext, dt);
             let alpha = f[2] / d.inertia;
             let (theta, w) = (b.rotation().angle(), b.angvel());
             let w_end = w + alpha * dt;
