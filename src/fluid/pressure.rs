@@ -146,6 +146,25 @@ impl Level {
         }
     }
 
+    /// The first red-black sweep from x = 0 (the V-cycle's start on every level): the red
+    /// cells' neighbours are all zero, so their update is x = b / Σ a_f; the black update
+    /// reads only red neighbours. No fill of x, and half a sweep's stencils saved.
+    fn sweep_from_zero(&mut self) {
+        for j in 0..=self.ny {
+            if j < self.ny {
+                let row = self.at(0, j);
+                let mut c = row + j % 2;
+                while c < row + self.nx {
+                    self.x[c] = self.b[c] * self.inv_diag[c];
+                    c += 2;
+                }
+            }
+            if j > 0 {
+                self.relax_row(j - 1, 1);
+            }
+        }
+    }
+
     /// One red-black Gauss–Seidel sweep, colour `first` then the other, in one pass over
     /// memory: row j of the first colour, then row j − 1 of the second, whose four
     /// neighbours are all updated by then. The same arithmetic as two full colour passes.
@@ -169,7 +188,6 @@ pub struct Pressure {
     // CG work vectors, padded layout of the finest level
     xp: Vec<f64>,
     r: Vec<f64>,
-    z: Vec<f64>,
     d: Vec<f64>,
     q: Vec<f64>,
     /// Relative tolerance on ‖r‖₂/‖b‖₂.
@@ -205,7 +223,6 @@ impl Pressure {
             levels,
             xp: vec![0.0; n],
             r: vec![0.0; n],
-            z: vec![0.0; n],
             d: vec![0.0; n],
             q: vec![0.0; n],
             tolerance,
@@ -277,15 +294,13 @@ impl Pressure {
         }
     }
 
-    /// z = M⁻¹ r: one V-cycle from zero, in f32.
+    /// z = M⁻¹ r: one V-cycle from zero, in f32; r is read from `levels[0].b` (its f32
+    /// copy, written with r) and z left in `levels[0].x`.
     fn precondition(&mut self) {
         let nl = self.levels.len();
-        for (b, &r) in self.levels[0].b.iter_mut().zip(&self.r) {
-            *b = r as f32;
-        }
-        self.levels[0].x.fill(0.0);
         for k in 0..nl - 1 {
-            for _ in 0..SMOOTH {
+            self.levels[k].sweep_from_zero();
+            for _ in 1..SMOOTH {
                 self.levels[k].sweep(0);
             }
             // Restriction of the residual, the sum over each 2×2 block. The last sweep
@@ -300,11 +315,12 @@ impl Pressure {
                     c.b[cc] = f.residual_at(f00) + f.residual_at(f11);
                 }
             }
-            c.x.fill(0.0);
         }
         {
             let l = &mut self.levels[nl - 1];
-            for _ in 0..COARSE_SWEEPS {
+            l.sweep_from_zero();
+            l.sweep(1);
+            for _ in 1..COARSE_SWEEPS {
                 l.sweep(0);
                 l.sweep(1);
             }
@@ -325,9 +341,6 @@ impl Pressure {
             for _ in 0..SMOOTH {
                 f.sweep(1);
             }
-        }
-        for (z, &x) in self.z.iter_mut().zip(&self.levels[0].x) {
-            *z = x as f64;
         }
     }
 
@@ -352,6 +365,7 @@ impl Pressure {
                 let b = rhs[j * nx + i] - mean;
                 let r = b - stencil(&self.op.ax, &self.op.ay, &self.xp, c, s);
                 self.r[c] = r;
+                self.levels[0].b[c] = r as f32;
                 norm_b += b * b;
                 rr += r * r;
             }
@@ -364,6 +378,7 @@ impl Pressure {
                     let c = padded(nx, i, j);
                     self.xp[c] = 0.0;
                     self.r[c] = rhs[j * nx + i] - mean;
+                    self.levels[0].b[c] = self.r[c] as f32;
                 }
             }
             rr = norm_b;
@@ -374,8 +389,10 @@ impl Pressure {
         let mut it = 0;
         if rr > target {
             self.precondition();
-            self.d.copy_from_slice(&self.z);
-            let mut rz = dot(&self.r, &self.z);
+            let mut rz = dot_mixed(&self.r, &self.levels[0].x);
+            for (d, &z) in self.d.iter_mut().zip(&self.levels[0].x) {
+                *d = z as f64;
+            }
             while it < MAX_ITERATIONS {
                 it += 1;
                 self.op.apply(&self.d, &mut self.q);
@@ -384,16 +401,18 @@ impl Pressure {
                     break;
                 }
                 let step = rz / dq;
-                rr = update_solution(step, &self.d, &self.q, &mut self.xp, &mut self.r).sqrt();
+                let r32 = &mut self.levels[0].b;
+                rr = update_solution(step, &self.d, &self.q, &mut self.xp, &mut self.r, r32)
+                    .sqrt();
                 if rr <= target {
                     break;
                 }
                 self.precondition();
-                let rz_new = dot(&self.r, &self.z);
+                let rz_new = dot_mixed(&self.r, &self.levels[0].x);
                 let beta = rz_new / rz;
                 rz = rz_new;
-                for k in 0..self.d.len() {
-                    self.d[k] = self.z[k] + beta * self.d[k];
+                for (d, &z) in self.d.iter_mut().zip(&self.levels[0].x) {
+                    *d = z as f64 + beta * *d;
                 }
             }
         }
@@ -429,19 +448,47 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
-/// The CG update x += s d, r −= s q; returns the new ‖r‖².
-fn update_solution(s: f64, d: &[f64], q: &[f64], x: &mut [f64], r: &mut [f64]) -> f64 {
+/// r·z with z the V-cycle's f32 result, summed in f64.
+fn dot_mixed(r: &[f64], z: &[f32]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let (cr, cz) = (r.chunks_exact(LANES), z.chunks_exact(LANES));
+    let tail: f64 = cr
+        .remainder()
+        .iter()
+        .zip(cz.remainder())
+        .map(|(x, &y)| x * y as f64)
+        .sum();
+    for (x, y) in cr.zip(cz) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l] as f64;
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// The CG update x += s d, r −= s q, with r's f32 copy for the next V-cycle; returns the
+/// new ‖r‖².
+fn update_solution(
+    s: f64,
+    d: &[f64],
+    q: &[f64],
+    x: &mut [f64],
+    r: &mut [f64],
+    r32: &mut [f32],
+) -> f64 {
     let mut acc = [0.0; LANES];
     let n = r.len() - r.len() % LANES;
-    for (((xc, rc), dc), qc) in x[..n]
+    for ((((xc, rc), dc), qc), bc) in x[..n]
         .chunks_exact_mut(LANES)
         .zip(r[..n].chunks_exact_mut(LANES))
         .zip(d[..n].chunks_exact(LANES))
         .zip(q[..n].chunks_exact(LANES))
+        .zip(r32[..n].chunks_exact_mut(LANES))
     {
         for l in 0..LANES {
             xc[l] += s * dc[l];
             rc[l] -= s * qc[l];
+            bc[l] = rc[l] as f32;
             acc[l] += rc[l] * rc[l];
         }
     }
@@ -449,6 +496,7 @@ fn update_solution(s: f64, d: &[f64], q: &[f64], x: &mut [f64], r: &mut [f64]) -
     for k in n..r.len() {
         x[k] += s * d[k];
         r[k] -= s * q[k];
+        r32[k] = r[k] as f32;
         tail += r[k] * r[k];
     }
     acc.iter().sum::<f64>() + tail
