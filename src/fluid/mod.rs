@@ -20,7 +20,7 @@ pub use grid::Grid;
 /// accuracy targets).
 pub const DEFAULT_CFL: f64 = 0.5;
 /// Default relative tolerance of the pressure solve.
-pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 1e-8;
+pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 3e-8;
 
 #[derive(Clone)]
 pub struct Fluid {
@@ -410,43 +410,42 @@ impl Fluid {
         } else {
             &self.rho
         };
-        for j in 0..g.ny {
-            for i in 1..g.nx {
-                self.pressure
-                    .set_x_face(i, j, 2.0 / (rho[g.c(i - 1, j)] + rho[g.c(i, j)]));
-            }
-        }
-        for j in 1..g.ny {
-            for i in 0..g.nx {
-                self.pressure
-                    .set_y_face(i, j, 2.0 / (rho[g.c(i, j - 1)] + rho[g.c(i, j)]));
-            }
-        }
+        self.pressure.set_coefficients(rho);
         self.pressure.update_hierarchy();
         // h²-scaled: Σ a_f (p_c − p_nb) = −h (net outflow of u*) / Δt
-        let s = g.h / dt;
+        let (nx, s) = (g.nx, g.h / dt);
         for j in 0..g.ny {
-            for i in 0..g.nx {
-                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)]
-                    - self.v[g.v(i, j)];
-                self.rhs[g.c(i, j)] = -s * div;
+            let u = &self.u[j * (nx + 1)..(j + 1) * (nx + 1)];
+            let (vs, vn) = (&self.v[j * nx..(j + 1) * nx], &self.v[(j + 1) * nx..(j + 2) * nx]);
+            let rhs = &mut self.rhs[j * nx..(j + 1) * nx];
+            for (((r, w), &south), &north) in rhs.iter_mut().zip(u.windows(2)).zip(vs).zip(vn) {
+                *r = -s * (w[1] - w[0] + north - south);
             }
         }
         let p = &mut self.p;
         self.pressure.solve(&self.rhs, p);
+        // u = u* − Δt a_f ∂p/∂x_i with the solver's own a_f (one ρ_f, exact hydrostatics)
         let inv_h = 1.0 / g.h;
         for j in 0..g.ny {
-            for i in 1..g.nx {
-                let a = -self.pressure.x_face(i, j) * (p[g.c(i, j)] - p[g.c(i - 1, j)]) * inv_h;
-                self.u[g.u(i, j)] += dt * a;
-                self.accel_x[g.u(i, j)] = a;
+            let row = &p[j * nx..(j + 1) * nx];
+            let faces = j * (nx + 1) + 1..j * (nx + 1) + nx;
+            let (u, acc) = (&mut self.u[faces.clone()], &mut self.accel_x[faces]);
+            let coef = self.pressure.x_face_row(j);
+            for (((u, acc), &a), w) in u.iter_mut().zip(acc).zip(coef).zip(row.windows(2)) {
+                let accel = -a * (w[1] - w[0]) * inv_h;
+                *u += dt * accel;
+                *acc = accel;
             }
         }
         for j in 1..g.ny {
-            for i in 0..g.nx {
-                let a = -self.pressure.y_face(i, j) * (p[g.c(i, j)] - p[g.c(i, j - 1)]) * inv_h;
-                self.v[g.v(i, j)] += dt * a;
-                self.accel_y[g.v(i, j)] = a;
+            let (below, above) = (&p[(j - 1) * nx..j * nx], &p[j * nx..(j + 1) * nx]);
+            let faces = j * nx..(j + 1) * nx;
+            let (v, acc) = (&mut self.v[faces.clone()], &mut self.accel_y[faces]);
+            let coef = self.pressure.y_face_row(j);
+            for ((((v, acc), &a), &s), &n) in v.iter_mut().zip(acc).zip(coef).zip(below).zip(above) {
+                let accel = -a * (n - s) * inv_h;
+                *v += dt * accel;
+                *acc = accel;
             }
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
@@ -471,6 +470,14 @@ impl Fluid {
     /// A diagnosis when the flow went unstable: the first non-finite value, or a speed
     /// beyond `speed_limit`, naming the quantity and the face or cell.
     pub fn diagnose(&self, speed_limit: f64) -> Option<String> {
+        // Fast path, every step: one branch-free pass (a NaN fails `<=`, and a non-finite
+        // φ or p makes its sum non-finite); the scan that names the place runs only when
+        // something is wrong.
+        let too_fast = |w: &[f64]| w.iter().fold(false, |bad, x| bad | !(x.abs() <= speed_limit));
+        let sum: f64 = self.phi.iter().zip(&self.p).map(|(f, p)| f + p).sum();
+        if !too_fast(&self.u) && !too_fast(&self.v) && sum.is_finite() {
+            return None;
+        }
         let g = &self.grid;
         for j in 0..g.ny {
             for i in 0..=g.nx {

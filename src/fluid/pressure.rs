@@ -231,28 +231,48 @@ impl Pressure {
         }
     }
 
+    /// All face coefficients from the cell densities: a_f = 1/ρ_f with ρ_f the mean of the
+    /// two cells (walls stay 0). Row slices, so the divisions vectorise.
+    pub fn set_coefficients(&mut self, rho: &[f64]) {
+        let (nx, ny) = (self.op.nx, self.op.ny);
+        for j in 0..ny {
+            let r = &rho[j * nx..(j + 1) * nx];
+            let a = &mut self.op.ax[padded(nx, 0, j)..padded(nx, nx - 1, j)];
+            for (a, w) in a.iter_mut().zip(r.windows(2)) {
+                *a = 2.0 / (w[0] + w[1]);
+            }
+        }
+        for j in 1..ny {
+            let (below, above) = (&rho[(j - 1) * nx..j * nx], &rho[j * nx..(j + 1) * nx]);
+            let a = &mut self.op.ay[padded(nx, 0, j - 1)..padded(nx, 0, j - 1) + nx];
+            for ((a, &s), &n) in a.iter_mut().zip(below).zip(above) {
+                *a = 2.0 / (s + n);
+            }
+        }
+    }
+
+    /// The coefficients of the interior x-faces of row j (faces 1..nx, west to east).
+    pub fn x_face_row(&self, j: usize) -> &[f64] {
+        let nx = self.op.nx;
+        &self.op.ax[padded(nx, 0, j)..padded(nx, nx - 1, j)]
+    }
+
+    /// The coefficients of the y-faces south of row j (j in 1..ny), west to east.
+    pub fn y_face_row(&self, j: usize) -> &[f64] {
+        let nx = self.op.nx;
+        &self.op.ay[padded(nx, 0, j - 1)..padded(nx, 0, j - 1) + nx]
+    }
+
     /// Sets the coefficient 1/ρ_f of the x-face west of cell (i, j), i in 1..nx.
-    #[inline]
+    #[cfg(test)]
     pub fn set_x_face(&mut self, i: usize, j: usize, a: f64) {
         self.op.ax[padded(self.op.nx, i - 1, j)] = a;
     }
 
     /// Sets the coefficient 1/ρ_f of the y-face south of cell (i, j), j in 1..ny.
-    #[inline]
+    #[cfg(test)]
     pub fn set_y_face(&mut self, i: usize, j: usize, a: f64) {
         self.op.ay[padded(self.op.nx, i, j - 1)] = a;
-    }
-
-    /// The coefficient 1/ρ_f of the x-face west of cell (i, j) (as set).
-    #[inline]
-    pub fn x_face(&self, i: usize, j: usize) -> f64 {
-        self.op.ax[padded(self.op.nx, i - 1, j)]
-    }
-
-    /// The coefficient 1/ρ_f of the y-face south of cell (i, j) (as set).
-    #[inline]
-    pub fn y_face(&self, i: usize, j: usize) -> f64 {
-        self.op.ay[padded(self.op.nx, i, j - 1)]
     }
 
     /// The preconditioner's levels from the operator (call after filling it): level 0 its
