@@ -20,13 +20,15 @@ fn main() {
     let mut iters = 0usize;
     let mut max_speed: f64 = 0.0;
     let mut front = vec![(0.0, sim.fluid.as_ref().unwrap().front_x())];
+    let every: u64 = std::env::var("EVERY").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let after: f64 = std::env::var("AFTER").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
     while sim.t < t_end - 1e-12 {
         sim.step().expect("step");
         let f = sim.fluid.as_ref().unwrap();
         iters += f.pressure_iterations();
         max_speed = max_speed.max(f.max_speed());
         front.push((sim.t, f.front_x()));
-        if std::env::var("WHERE").is_ok() && sim.steps % 100 == 0 {
+        if std::env::var("WHERE").is_ok() && sim.t >= after && sim.steps % every == 0 {
             let g = *f.grid();
             let (mut best, mut at) = (0.0, (0, 0));
             for j in 0..g.ny {
@@ -45,6 +47,28 @@ fn main() {
                 sim.t,
                 f.front_x()
             );
+            if let Some(k) = std::env::var("PATCH").ok().and_then(|s| s.parse::<isize>().ok()) {
+                // φ, speed and pressure of the cells around the fastest one (top row first).
+                for jj in (-k..=k).rev() {
+                    let mut line = String::new();
+                    for ii in -k..=k {
+                        let (a, b) = (at.0 as isize + ii, at.1 as isize + jj);
+                        if a < 0 || b < 0 || a >= g.nx as isize || b >= g.ny as isize {
+                            line.push_str("        .         ");
+                            continue;
+                        }
+                        let c = g.c(a as usize, b as usize);
+                        let [ux, vy] = f.cell_velocity(a as usize, b as usize);
+                        line.push_str(&format!(
+                            " {:4.2}/{:5.1},{:5.1}",
+                            f.liquid_fraction()[c],
+                            ux,
+                            vy
+                        ));
+                    }
+                    println!("{line}");
+                }
+            }
         }
     }
     let wall = start.elapsed().as_secs_f64();

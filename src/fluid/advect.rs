@@ -93,6 +93,19 @@ fn limited(far: f64, up: f64, down: f64) -> f64 {
     up + 0.5 * van_leer((up - far) / delta) * delta
 }
 
+/// Density of the u-control volume of face (i, j): the mean of its two cells (the one
+/// inside cell at a wall face), for the single-phase switch.
+#[inline(always)]
+fn u_cv_density(g: &Grid, rho: &[f64], i: usize, j: usize) -> f64 {
+    0.5 * (rho[g.c(i.saturating_sub(1), j)] + rho[g.c(i.min(g.nx - 1), j)])
+}
+
+/// Density of the v-control volume of face (i, j), as [`u_cv_density`].
+#[inline(always)]
+fn v_cv_density(g: &Grid, rho: &[f64], i: usize, j: usize) -> f64 {
+    0.5 * (rho[g.c(i, j.saturating_sub(1))] + rho[g.c(i, j.min(g.ny - 1))])
+}
+
 #[derive(Clone)]
 pub struct Momentum {
     /// Mass fluxes through cell faces over the step [kg/m³ × fraction of h²].
@@ -100,9 +113,6 @@ pub struct Momentum {
     mass_y: Vec<f64>,
     /// Cell densities between the two sweeps (from the VOF's intermediate φ).
     rho_mid: Vec<f64>,
-    /// Density of each u- and v-control volume before the sweep (mean of its two cells).
-    rho_u: Vec<f64>,
-    rho_v: Vec<f64>,
     /// Momentum fluxes M ũ and mass fluxes M through the control-volume faces of one
     /// sweep, each face computed once: at cell centres (nx·ny) and at cell corners
     /// ((nx+1)·(ny+1); zero on the walls).
@@ -119,8 +129,6 @@ impl Momentum {
             mass_x: vec![0.0; g.u_faces()],
             mass_y: vec![0.0; g.v_faces()],
             rho_mid: vec![0.0; g.cells()],
-            rho_u: vec![0.0; g.u_faces()],
-            rho_v: vec![0.0; g.v_faces()],
             flux_a: vec![0.0; g.cells()],
             mass_a: vec![0.0; g.cells()],
             flux_b: vec![0.0; corners],
@@ -169,23 +177,6 @@ impl Momentum {
         self.rho_mid = rho_mid;
     }
 
-    /// Control-volume densities before a sweep, for the single-phase switch.
-    fn cv_densities(&mut self, g: &Grid, rho: &[f64]) {
-        let (nx, ny) = (g.nx, g.ny);
-        for j in 0..ny {
-            for i in 0..=nx {
-                let (a, b) = (i.saturating_sub(1), i.min(nx - 1));
-                self.rho_u[g.u(i, j)] = 0.5 * (rho[g.c(a, j)] + rho[g.c(b, j)]);
-            }
-        }
-        for j in 0..=ny {
-            for i in 0..nx {
-                let (a, b) = (j.saturating_sub(1), j.min(ny - 1));
-                self.rho_v[g.v(i, j)] = 0.5 * (rho[g.c(i, a)] + rho[g.c(i, b)]);
-            }
-        }
-    }
-
     /// The x-sweep: the x-fluxes of the u- and v-control volumes, their masses going from
     /// `rho_b` (cells before the VOF's x-sweep) to `rho_a` (after it).
     fn sweep_x(
@@ -198,7 +189,6 @@ impl Momentum {
         pure: (f64, f64),
     ) {
         let (nx, ny) = (g.nx, g.ny);
-        self.cv_densities(g, rho_b);
         let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
         let stride = nx + 1;
         // u control volumes (interior faces i = 1..nx-1, spanning cells i-1 and i):
@@ -207,7 +197,7 @@ impl Momentum {
             for c in 0..nx {
                 let m = 0.5 * (self.mass_x[g.u(c, j)] + self.mass_x[g.u(c + 1, j)]);
                 let uf = |a: isize| u[g.u(ci(a, nx), j)];
-                let rf = |a: isize| self.rho_u[g.u(ci(a, nx), j)];
+                let rf = |a: isize| u_cv_density(g, rho_b, ci(a, nx), j);
                 let (c0, c1) = (c as isize, c as isize + 1);
                 let val = upwind_value(
                     m,
@@ -234,7 +224,7 @@ impl Momentum {
             for col in 1..nx {
                 let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
                 let vc = |a: isize| v[g.v(ci(a, nx - 1), j)];
-                let rc = |a: isize| self.rho_v[g.v(ci(a, nx - 1), j)];
+                let rc = |a: isize| v_cv_density(g, rho_b, ci(a, nx - 1), j);
                 let (c0, c1) = (col as isize - 1, col as isize);
                 let val = upwind_value(
                     m,
@@ -270,7 +260,6 @@ impl Momentum {
         pure: (f64, f64),
     ) {
         let (nx, ny) = (g.nx, g.ny);
-        self.cv_densities(g, rho_b);
         let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
         let stride = nx + 1;
         // u control volumes: fluxes at the corners (i, row); zero on the floor and lid.
@@ -278,7 +267,7 @@ impl Momentum {
             for i in 1..nx {
                 let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
                 let uc = |b: isize| u[g.u(i, ci(b, ny - 1))];
-                let rc = |b: isize| self.rho_u[g.u(i, ci(b, ny - 1))];
+                let rc = |b: isize| u_cv_density(g, rho_b, i, ci(b, ny - 1));
                 let (r0, r1) = (row as isize - 1, row as isize);
                 let val = upwind_value(
                     m,
@@ -306,7 +295,7 @@ impl Momentum {
             for i in 0..nx {
                 let m = 0.5 * (self.mass_y[g.v(i, c)] + self.mass_y[g.v(i, c + 1)]);
                 let vf = |b: isize| v[g.v(i, ci(b, ny))];
-                let rf = |b: isize| self.rho_v[g.v(i, ci(b, ny))];
+                let rf = |b: isize| v_cv_density(g, rho_b, i, ci(b, ny));
                 let (c0, c1) = (c as isize, c as isize + 1);
                 let val = upwind_value(
                     m,
