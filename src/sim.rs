@@ -223,6 +223,7 @@ impl Simulation {
             front_x: fluid.map(Fluid::front_x),
             max_speed: fluid.map(Fluid::max_speed),
             particles,
+            max_liquid_speed: fluid.map(Fluid::max_liquid_speed),
         }
     }
 

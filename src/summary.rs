@@ -47,6 +47,9 @@ pub struct Frame {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_speed: Option<f64>,
     pub particles: Vec<ParticleFrame>,
+    /// Largest speed in a liquid cell (φ > ½) [m/s].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_liquid_speed: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -27,6 +27,8 @@ struct Stats {
     phi_drift: f64,
     /// Largest fluid speed at a cell centre, gas included [m/s].
     max_speed: f64,
+    /// Largest speed at the centre of a liquid cell (φ > ½) [m/s].
+    max_liquid_speed: f64,
     /// Largest particle speed [m/s].
     max_particle_speed: f64,
     /// Largest distance of a trapping particle from its anchor [m].
@@ -82,6 +84,7 @@ impl Stats {
                 self.phi_drift = self.phi_drift.max((p - p0).abs() / p0);
             }
             self.max_speed = self.max_speed.max(f.max_speed());
+            self.max_liquid_speed = self.max_liquid_speed.max(f.max_liquid_speed());
         }
         self.steps = sim.steps;
     }
@@ -1130,8 +1133,9 @@ friction = 0.3
 }
 
 /// The dam break (`cases/dambreak.toml`) to t = 1 s at n², the largest speed after every
-/// step and at every frame (the summary's `max_speed`), with where it is.
-fn dam_break_max_speed(n: usize) {
+/// step and at every frame (the summary's `max_speed`), with where it is; returns the run's
+/// measurements (`max_speed`, gas included, and `max_liquid_speed`).
+fn dam_break_speeds(n: usize) -> Stats {
     let cells = format!("fluid.cells=[{n},{n}]");
     let c = common::load("dambreak", &[&cells, "time.end=1.0"]);
     let started = std::time::Instant::now();
@@ -1159,14 +1163,47 @@ fn dam_break_max_speed(n: usize) {
     r.unwrap_or_else(|e| panic!("{e:?}"));
     let (s, t, i, j, phi, _) = worst;
     eprintln!(
-        "{n}²: {} steps, {:.1} s wall; largest speed {s:.2} m/s at t = {t:.4} s in cell ({i}, {j}), phi = {phi:.2e}",
+        "{n}²: {} steps, {:.1} s wall; largest speed {s:.2} m/s at t = {t:.4} s in cell ({i}, {j}), phi = {phi:.2e}; largest liquid speed {:.2} m/s",
         st.steps,
-        started.elapsed().as_secs_f64()
+        started.elapsed().as_secs_f64(),
+        st.max_liquid_speed
     );
+    st
+}
+
+/// The issue's criterion: `max_speed` (gas included) below 10 m/s to t = 1 s.
+fn dam_break_max_speed(n: usize) {
+    let st = dam_break_speeds(n);
     assert!(
         st.max_speed < 10.0,
-        "{n}²: max_speed {s:.2} m/s at t = {t:.4} s in cell ({i}, {j}) (phi = {phi:.2e}); issue 7 asks < 10 m/s"
+        "{n}²: max_speed {:.2} m/s; issue 7 asks < 10 m/s",
+        st.max_speed
     );
+}
+
+/// The liquid itself (φ > ½) stays below 10 m/s to t = 1 s: the run-up jet on the right wall
+/// is its fastest part (7.4 m/s at 128², 8.4 m/s at 256², 2026-12; twice the 3.5 m/s surge,
+/// as the thin jet of a wall impact is). A bound on the liquid, not on the gas beside it:
+/// see docs/validation.md, stress, for why the gas speed is not grid-converged.
+fn dam_break_liquid_speed(n: usize) {
+    let st = dam_break_speeds(n);
+    assert!(
+        st.max_liquid_speed < 10.0,
+        "{n}²: largest liquid speed {:.2} m/s",
+        st.max_liquid_speed
+    );
+    assert!(st.phi_drift < 1e-10, "{n}²: Σφ drift {:e}", st.phi_drift);
+}
+
+#[test]
+fn dam_break_liquid_speed_stays_below_10_m_s_at_128() {
+    dam_break_liquid_speed(128);
+}
+
+#[test]
+#[ignore = "long (1.5 minutes)"]
+fn dam_break_liquid_speed_stays_below_10_m_s_at_256() {
+    dam_break_liquid_speed(256);
 }
 
 #[test]
@@ -1184,4 +1221,80 @@ fn dam_break_max_speed_stays_below_10_m_s_at_128() {
             bulge on the run-up sheet (the liquid itself reaches 8.4 m/s); docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_256() {
     dam_break_max_speed(256);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The gas beside a fast liquid sheet: the mechanism behind the dam break's gas speeds
+
+/// A liquid sheet 0.01 m thick (x ≥ 0.99 m, against the right wall, 0.2 ≤ y ≤ 0.5 m) started
+/// at V = 7 m/s upward, without gravity, in gas 1000 times lighter: the run-up jet of the dam
+/// break, alone. Inviscid, the sheet translates and the gas beside its flank is displaced
+/// only near its two ends (potential flow around a body moving edge-on: speeds of order V
+/// there, near zero along the flank); nothing accelerates the gas past the sheet. Returns the
+/// largest gas speed (φ < 10⁻⁶) and the largest liquid speed over 0.03 s at n².
+fn translating_sheet(n: usize) -> (f64, f64) {
+    let text = format!(
+        r#"
+[domain]
+size = [1.0, 1.0]
+gravity = [0.0, 0.0]
+[time]
+end = 0.03
+output_interval = 0.03
+[fluid]
+cells = [{n}, {n}]
+liquid = {{ density = 1000.0, viscosity = 0.0 }}
+gas = {{ density = 1.0, viscosity = 0.0 }}
+[[fluid.liquid_boxes]]
+min = [0.99, 0.2]
+max = [1.0, 0.5]
+"#
+    );
+    let c = common::load_text(&text, &[]);
+    let mut sim = Simulation::new(c.scene.clone());
+    {
+        let f = sim.fluid.as_mut().unwrap();
+        let g = *f.grid();
+        let phi = f.liquid_fraction().to_vec();
+        let (_, v) = f.u_faces_mut();
+        for j in 1..g.ny {
+            for i in 0..g.nx {
+                if phi[g.c(i, j)] > 0.0 && phi[g.c(i, j - 1)] > 0.0 {
+                    v[g.v(i, j)] = 7.0;
+                }
+            }
+        }
+    }
+    let (mut gas, mut liquid) = (0.0f64, 0.0f64);
+    while sim.t < c.scene.end_time - 1e-12 {
+        sim.step().unwrap_or_else(|e| panic!("{e:?}"));
+        let f = sim.fluid.as_ref().unwrap();
+        let g = *f.grid();
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let [a, b] = f.cell_velocity(i, j);
+                let s = (a * a + b * b).sqrt();
+                let phi = f.liquid_fraction()[g.c(i, j)];
+                if phi < 1e-6 {
+                    gas = gas.max(s);
+                } else if phi > 0.5 {
+                    liquid = liquid.max(s);
+                }
+            }
+        }
+    }
+    eprintln!("translating sheet {n}²: largest gas speed {gas:.2} m/s, liquid {liquid:.2} m/s (V = 7 m/s)");
+    (gas, liquid)
+}
+
+#[test]
+#[ignore = "fails: the gas beside the sheet reaches 13.3 m/s at 256² and 17.1 m/s at 512² (1.9 V and \
+            2.4 V, growing with the grid), driven by ±50–150 Pa pressure differences in the liquid at \
+            the sheet's head that are 1000 times stronger on the gas (docs/validation.md, stress)"]
+fn gas_beside_a_translating_sheet_stays_below_the_sheet_speed() {
+    for n in [256, 512] {
+        let (gas, liquid) = translating_sheet(n);
+        assert!((liquid - 7.0).abs() < 0.35, "{n}²: liquid {liquid} m/s");
+        assert!(gas < 7.0 * 1.1, "{n}²: gas {gas} m/s beside a sheet at 7 m/s");
+    }
 }

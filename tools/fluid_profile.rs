@@ -19,6 +19,7 @@ fn main() {
     let start = Instant::now();
     let mut iters = 0usize;
     let mut max_speed: f64 = 0.0;
+    let mut max_liquid: f64 = 0.0;
     let mut front = vec![(0.0, sim.fluid.as_ref().unwrap().front_x())];
     let every: u64 = std::env::var("EVERY").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
     let after: f64 = std::env::var("AFTER").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
@@ -27,6 +28,7 @@ fn main() {
         let f = sim.fluid.as_ref().unwrap();
         iters += f.pressure_iterations();
         max_speed = max_speed.max(f.max_speed());
+        max_liquid = max_liquid.max(f.max_liquid_speed());
         front.push((sim.t, f.front_x()));
         if std::env::var("WHERE").is_ok() && sim.t >= after && sim.steps % every == 0 {
             let g = *f.grid();
@@ -43,8 +45,9 @@ fn main() {
             }
             let phi = f.liquid_fraction()[g.c(at.0, at.1)];
             println!(
-                "t={:.3} max {best:.2} at cell {at:?} phi={phi:.3} front={:.3}",
+                "t={:.3} max {best:.2} at cell {at:?} phi={phi:.3} liquid {:.2} front={:.3}",
                 sim.t,
+                f.max_liquid_speed(),
                 f.front_x()
             );
             if let Some(k) = std::env::var("PATCH").ok().and_then(|s| s.parse::<isize>().ok()) {
@@ -86,7 +89,7 @@ fn main() {
         ps[0], ps[1], ps[2], ps[3]
     );
     println!(
-        "n={n} steps={} wall={wall:.3}s per-step={:.3}ms ns/cell/step={:.1} mean-cg-iters={:.2} max_speed={max_speed:.2} front={:.4} dV/V={:.2e} phi=[{lo:.2e}, {:.12}]",
+        "n={n} steps={} wall={wall:.3}s per-step={:.3}ms ns/cell/step={:.1} mean-cg-iters={:.2} max_speed={max_speed:.2} max_liquid_speed={max_liquid:.2} front={:.4} dV/V={:.2e} phi=[{lo:.2e}, {:.12}]",
         sim.steps,
         1e3 * wall / sim.steps as f64,
         1e9 * wall / (sim.steps as f64 * (n * n) as f64),

@@ -298,6 +298,22 @@ impl Fluid {
         m.sqrt()
     }
 
+    /// Largest speed at the centre of a liquid cell (φ > ½) [m/s]: the liquid's own motion,
+    /// without the gas beside it (docs/validation.md, stress: why the two differ).
+    pub fn max_liquid_speed(&self) -> f64 {
+        let g = self.grid;
+        let mut m: f64 = 0.0;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                if self.phi[g.c(i, j)] > 0.5 {
+                    let [a, b] = self.cell_velocity(i, j);
+                    m = m.max(a * a + b * b);
+                }
+            }
+        }
+        m.sqrt()
+    }
+
     /// Surge front: centre x of the right-most bottom-row cell with φ > ½ [m].
     pub fn front_x(&self) -> f64 {
         let g = &self.grid;

@@ -27,6 +27,8 @@ pub struct Metrics {
     /// Largest fluid speed [m/s].
     pub max_speed: Option<f64>,
     pub particles: Vec<ParticleMetrics>,
+    /// Largest speed in a liquid cell, φ > ½ [m/s] (last: the field numbers before it stay).
+    pub max_liquid_speed: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, foxglove::Encode)]
@@ -89,6 +91,7 @@ pub fn metrics(sim: &Simulation, frame: &Frame, v0: Option<f64>) -> Metrics {
         front_x: frame.front_x,
         max_speed: frame.max_speed,
         particles,
+        max_liquid_speed: frame.max_liquid_speed,
     }
 }
 
@@ -114,6 +117,8 @@ pub mod decoded {
         pub max_speed: Option<f64>,
         #[prost(message, repeated, tag = "8")]
         pub particles: Vec<ParticleMetrics>,
+        #[prost(double, optional, tag = "9")]
+        pub max_liquid_speed: Option<f64>,
     }
 
     #[derive(Clone, PartialEq, prost::Message)]
@@ -184,6 +189,7 @@ mod tests {
                 fx: f(0.0), // an explicit zero must survive as Some(0.0)
                 fy: f(-3.0),
             }],
+            max_liquid_speed: f(1.5),
         }
     }
 
@@ -200,6 +206,7 @@ mod tests {
             assert_eq!(d.liquid_volume_error, m.liquid_volume_error);
             assert_eq!(d.front_x, m.front_x);
             assert_eq!(d.max_speed, m.max_speed);
+            assert_eq!(d.max_liquid_speed, m.max_liquid_speed);
             let (p, q) = (&d.particles[0], &m.particles[0]);
             assert_eq!(
                 (p.id, p.kind.as_str(), p.x, p.y, p.vx, p.angle),
@@ -251,6 +258,7 @@ mod tests {
                 ("front_x", Type::Double, true),
                 ("max_speed", Type::Double, true),
                 ("particles", Type::Message, false),
+                ("max_liquid_speed", Type::Double, true),
             ],
         );
         check(
