@@ -1295,6 +1295,9 @@ fn gas_beside_a_translating_sheet_stays_below_the_sheet_speed() {
     for n in [256, 512] {
         let (gas, liquid) = translating_sheet(n);
         assert!((liquid - 7.0).abs() < 0.35, "{n}²: liquid {liquid} m/s");
-        assert!(gas < 7.0 * 1.1, "{n}²: gas {gas} m/s beside a sheet at 7 m/s");
+        assert!(
+            gas < 7.0 * 1.1,
+            "{n}²: gas {gas} m/s beside a sheet at 7 m/s"
+        );
     }
 }

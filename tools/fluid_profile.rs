@@ -21,8 +21,14 @@ fn main() {
     let mut max_speed: f64 = 0.0;
     let mut max_liquid: f64 = 0.0;
     let mut front = vec![(0.0, sim.fluid.as_ref().unwrap().front_x())];
-    let every: u64 = std::env::var("EVERY").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
-    let after: f64 = std::env::var("AFTER").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let every: u64 = std::env::var("EVERY")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
+    let after: f64 = std::env::var("AFTER")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
     while sim.t < t_end - 1e-12 {
         sim.step().expect("step");
         let f = sim.fluid.as_ref().unwrap();
@@ -50,7 +56,10 @@ fn main() {
                 f.max_liquid_speed(),
                 f.front_x()
             );
-            if let Some(k) = std::env::var("PATCH").ok().and_then(|s| s.parse::<isize>().ok()) {
+            if let Some(k) = std::env::var("PATCH")
+                .ok()
+                .and_then(|s| s.parse::<isize>().ok())
+            {
                 // φ, speed and pressure of the cells around the fastest one (top row first).
                 for jj in (-k..=k).rev() {
                     let mut line = String::new();

@@ -432,7 +432,10 @@ impl Fluid {
         let (nx, s) = (g.nx, g.h / dt);
         for j in 0..g.ny {
             let u = &self.u[j * (nx + 1)..(j + 1) * (nx + 1)];
-            let (vs, vn) = (&self.v[j * nx..(j + 1) * nx], &self.v[(j + 1) * nx..(j + 2) * nx]);
+            let (vs, vn) = (
+                &self.v[j * nx..(j + 1) * nx],
+                &self.v[(j + 1) * nx..(j + 2) * nx],
+            );
             let rhs = &mut self.rhs[j * nx..(j + 1) * nx];
             for (((r, w), &south), &north) in rhs.iter_mut().zip(u.windows(2)).zip(vs).zip(vn) {
                 *r = -s * (w[1] - w[0] + north - south);
@@ -458,7 +461,8 @@ impl Fluid {
             let faces = j * nx..(j + 1) * nx;
             let (v, acc) = (&mut self.v[faces.clone()], &mut self.accel_y[faces]);
             let coef = self.pressure.y_face_row(j);
-            for ((((v, acc), &a), &s), &n) in v.iter_mut().zip(acc).zip(coef).zip(below).zip(above) {
+            for ((((v, acc), &a), &s), &n) in v.iter_mut().zip(acc).zip(coef).zip(below).zip(above)
+            {
                 let accel = -a * (n - s) * inv_h;
                 *v += dt * accel;
                 *acc = accel;
@@ -489,7 +493,10 @@ impl Fluid {
         // Fast path, every step: one branch-free pass (a NaN fails `<=`, and a non-finite
         // φ or p makes its sum non-finite); the scan that names the place runs only when
         // something is wrong.
-        let too_fast = |w: &[f64]| w.iter().fold(false, |bad, x| bad | !(x.abs() <= speed_limit));
+        let too_fast = |w: &[f64]| {
+            w.iter()
+                .fold(false, |bad, x| bad | !(x.abs() <= speed_limit))
+        };
         let sum: f64 = self.phi.iter().zip(&self.p).map(|(f, p)| f + p).sum();
         if !too_fast(&self.u) && !too_fast(&self.v) && sum.is_finite() {
             return None;

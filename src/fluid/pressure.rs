@@ -422,8 +422,7 @@ impl Pressure {
                 }
                 let step = rz / dq;
                 let r32 = &mut self.levels[0].b;
-                rr = update_solution(step, &self.d, &self.q, &mut self.xp, &mut self.r, r32)
-                    .sqrt();
+                rr = update_solution(step, &self.d, &self.q, &mut self.xp, &mut self.r, r32).sqrt();
                 if rr <= target {
                     break;
                 }
