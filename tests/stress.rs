@@ -1259,7 +1259,8 @@ max = [1.0, 0.5]
         let (_, v) = f.u_faces_mut();
         for j in 1..g.ny {
             for i in 0..g.nx {
-                if phi[g.c(i, j)] > 0.0 && phi[g.c(i, j - 1)] > 0.0 {
+                // every face with liquid on either side: the interface moves with the sheet
+                if phi[g.c(i, j)] > 0.0 || phi[g.c(i, j - 1)] > 0.0 {
                     v[g.v(i, j)] = 7.0;
                 }
             }
@@ -1292,12 +1293,9 @@ max = [1.0, 0.5]
             2.4 V, growing with the grid), driven by ±50–150 Pa pressure differences in the liquid at \
             the sheet's head that are 1000 times stronger on the gas (docs/validation.md, stress)"]
 fn gas_beside_a_translating_sheet_stays_below_the_sheet_speed() {
-    for n in [256, 512] {
-        let (gas, liquid) = translating_sheet(n);
+    let runs = [256, 512].map(|n| (n, translating_sheet(n)));
+    for (n, (gas, liquid)) in runs {
         assert!((liquid - 7.0).abs() < 0.35, "{n}²: liquid {liquid} m/s");
-        assert!(
-            gas < 7.0 * 1.1,
-            "{n}²: gas {gas} m/s beside a sheet at 7 m/s"
-        );
+        assert!(gas < 7.0 * 1.1, "{n}²: gas {gas} m/s beside a sheet at 7 m/s");
     }
 }
