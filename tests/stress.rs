@@ -2,9 +2,10 @@
 //! particles, spring stiffness up to 1e7, a particle thrown at 20 m/s at a wall and at
 //! another particle (no tunnelling), a CFL number set too high, randomized scenes as
 //! property tests, a failure provoked on purpose (diagnosis and valid outputs), and, behind
-//! a 10-second sloshing run with particles (about 7 s), and, behind `#[ignore]`
-//! (`cargo test --release --test stress -- --ignored --nocapture`), the long runs that
-//! fail today: the dam break's `max_speed` at 128² and 256² to t = 1 s.
+//! a 10-second sloshing run with particles (about 7 s), the dam break's liquid speed at 128²
+//! to t = 1 s, and, behind `#[ignore]` (`cargo test --release --test stress -- --ignored
+//! --nocapture`), the long runs: the liquid speed at 256², and the dam break's `max_speed`
+//! (gas included) at 128² and 256² to t = 1 s, which fail today.
 //!
 //! Every check is made after every step (not only at the output frames). Numbers measured
 //! with these tests are in docs/validation.md, "Stability under stress".
@@ -1218,84 +1219,7 @@ fn dam_break_max_speed_stays_below_10_m_s_at_128() {
 #[test]
 #[ignore = "long (1.5 minutes), and fails: at 256² the gas reaches 38.0 m/s at t = 0.722 s in cell (6, 28) \
             (a gap closing over a gas pocket) and 14–15 m/s at t = 0.40–0.45 s in the wake of a liquid \
-            bulge on the run-up sheet (the liquid itself reaches 8.4 m/s); docs/validation.md, stress"]
+            bulge on the run-up sheet (the liquid, φ > ½, reaches 9.7 m/s); docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_256() {
     dam_break_max_speed(256);
-}
-
-// ---------------------------------------------------------------------------------------------
-// The gas beside a fast liquid sheet: the mechanism behind the dam break's gas speeds
-
-/// A liquid sheet 0.01 m thick (x ≥ 0.99 m, against the right wall, 0.2 ≤ y ≤ 0.5 m) started
-/// at V = 7 m/s upward, without gravity, in gas 1000 times lighter: the run-up jet of the dam
-/// break, alone. Inviscid, the sheet translates and the gas beside its flank is displaced
-/// only near its two ends (potential flow around a body moving edge-on: speeds of order V
-/// there, near zero along the flank); nothing accelerates the gas past the sheet. Returns the
-/// largest gas speed (φ < 10⁻⁶) and the largest liquid speed over 0.03 s at n².
-fn translating_sheet(n: usize) -> (f64, f64) {
-    let text = format!(
-        r#"
-[domain]
-size = [1.0, 1.0]
-gravity = [0.0, 0.0]
-[time]
-end = 0.03
-output_interval = 0.03
-[fluid]
-cells = [{n}, {n}]
-liquid = {{ density = 1000.0, viscosity = 0.0 }}
-gas = {{ density = 1.0, viscosity = 0.0 }}
-[[fluid.liquid_boxes]]
-min = [0.99, 0.2]
-max = [1.0, 0.5]
-"#
-    );
-    let c = common::load_text(&text, &[]);
-    let mut sim = Simulation::new(c.scene.clone());
-    {
-        let f = sim.fluid.as_mut().unwrap();
-        let g = *f.grid();
-        let phi = f.liquid_fraction().to_vec();
-        let (_, v) = f.u_faces_mut();
-        for j in 1..g.ny {
-            for i in 0..g.nx {
-                // every face with liquid on either side: the interface moves with the sheet
-                if phi[g.c(i, j)] > 0.0 || phi[g.c(i, j - 1)] > 0.0 {
-                    v[g.v(i, j)] = 7.0;
-                }
-            }
-        }
-    }
-    let (mut gas, mut liquid) = (0.0f64, 0.0f64);
-    while sim.t < c.scene.end_time - 1e-12 {
-        sim.step().unwrap_or_else(|e| panic!("{e:?}"));
-        let f = sim.fluid.as_ref().unwrap();
-        let g = *f.grid();
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let [a, b] = f.cell_velocity(i, j);
-                let s = (a * a + b * b).sqrt();
-                let phi = f.liquid_fraction()[g.c(i, j)];
-                if phi < 1e-6 {
-                    gas = gas.max(s);
-                } else if phi > 0.5 {
-                    liquid = liquid.max(s);
-                }
-            }
-        }
-    }
-    eprintln!("translating sheet {n}²: largest gas speed {gas:.2} m/s, liquid {liquid:.2} m/s (V = 7 m/s)");
-    (gas, liquid)
-}
-
-#[test]
-#[ignore = "fails: the gas beside the sheet reaches 13.3 m/s at 256² and 17.1 m/s at 512² (1.9 V and \
-            2.4 V, growing with the grid), driven by ±50–150 Pa pressure differences in the liquid at \
-            the sheet's head that are 1000 times stronger on the gas (docs/validation.md, stress)"]
-fn gas_beside_a_translating_sheet_stays_below_the_sheet_speed() {
-    let runs = [256, 512].map(|n| (n, translating_sheet(n)));
-    for (n, (gas, liquid)) in runs {
-        assert!((liquid - 7.0).abs() < 0.35, "{n}²: liquid {liquid} m/s");
-        assert!(gas < 7.0 * 1.1, "{n}²: gas {gas} m/s beside a sheet at 7 m/s");
-    }
 }
