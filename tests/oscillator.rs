@@ -79,7 +79,12 @@ fn with_dt(spring: &str, dt: f64) -> Vec<String> {
 
 #[test]
 fn section3_cases_are_the_papers() {
-    for (name, zeta) in [("oscillator_c1", 0.7071068), ("oscillator_c4", 0.1767767)] {
+    // ζ = 1/√2 and 1/(4√2): the paper's 0.7071068 and 0.1767767
+    let inv_sqrt2 = std::f64::consts::FRAC_1_SQRT_2;
+    for (name, zeta) in [
+        ("oscillator_c1", inv_sqrt2),
+        ("oscillator_c4", inv_sqrt2 / 4.0),
+    ] {
         let l = load(name, &[]);
         let p = &l.scene.particles[0];
         let s = p.spring.unwrap();

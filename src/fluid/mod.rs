@@ -493,6 +493,7 @@ impl Fluid {
         // Fast path, every step: one branch-free pass (a NaN fails `<=`, and a non-finite
         // φ or p makes its sum non-finite); the scan that names the place runs only when
         // something is wrong.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a <= b)` is true for NaN, `a > b` is not
         let too_fast = |w: &[f64]| {
             w.iter()
                 .fold(false, |bad, x| bad | !(x.abs() <= speed_limit))
