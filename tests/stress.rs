@@ -1202,24 +1202,24 @@ fn dam_break_liquid_speed_stays_below_10_m_s_at_128() {
 }
 
 #[test]
-#[ignore = "long (1.5 minutes)"]
+#[ignore = "long (1.1 minutes)"]
 fn dam_break_liquid_speed_stays_below_10_m_s_at_256() {
     dam_break_liquid_speed(256);
 }
 
 #[test]
-#[ignore = "long (7 s), and fails: at 128² the gas reaches 19.4 m/s at t = 0.960 s in cell (5, 9), \
-            where a plunging wave closes a gas pocket against the left wall and the floor and the \
-            gas is expelled through a closing gap (≤ 7.8 m/s, the liquid's run-up speed, outside \
-            such bursts; docs/validation.md, stress)"]
+#[ignore = "long (6 s), and fails: at 128² the gas reaches 11.2 m/s at t = 0.647 s in cell (0, 125), \
+            where the jet along the lid meets the left wall and the gas of the corner escapes down a \
+            gap (≤ 9.8 m/s elsewhere; the liquid 7.3 m/s); docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_128() {
     dam_break_max_speed(128);
 }
 
 #[test]
-#[ignore = "long (1.5 minutes), and fails: at 256² the gas reaches 38.0 m/s at t = 0.722 s in cell (6, 28) \
-            (a gap closing over a gas pocket) and 14–15 m/s at t = 0.40–0.45 s in the wake of a liquid \
-            bulge on the run-up sheet (the liquid, φ > ½, reaches 9.7 m/s); docs/validation.md, stress"]
+#[ignore = "long (1.1 minutes), and fails: at 256² the gas reaches 33.7 m/s at t = 0.692 s in cell (0, 246) \
+            (the same corner, a gap closing over a gas pocket), 12.9 m/s beside the run-up sheet at \
+            t = 0.39–0.42 s and 15–20 m/s low on the left at 0.86–0.96 s (the liquid, φ > ½, reaches \
+            9.2 m/s); docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_256() {
     dam_break_max_speed(256);
 }

@@ -17,7 +17,7 @@
 //! gas the rest of the volume); m_b, m_a: the control volume's mass (mean of its two cells)
 //! before and after the sweep; S: the mass the sweep's dilatation term c(σ₊ − σ₋) adds
 //! (W&Y's c-term, which the two sweeps cancel), carried at the control volume's own
-//! velocity as W&Y carry a tracer; ũ_f: u at that face, upwind or van Leer (below).
+//! velocity as W&Y carry a tracer; ũ_f: u at that face, upwind or minmod-limited (below).
 //! Why split: in an unsplit update with uⁿ and mⁿ, liquid that enters a nearly empty gas
 //! control volume in the first VOF sweep and leaves it in the second is carried out with
 //! the control volume's own gas velocity while it came in with the liquid's; the self
@@ -31,10 +31,16 @@
 use super::grid::Grid;
 use super::vof::Vof;
 
-/// van Leer limiter ψ(r) = (r + |r|)/(1 + |r|).
+/// minmod limiter ψ(r) = max(0, min(1, r)), the most dissipative second-order TVD limiter.
+/// Chosen over van Leer's (r + |r|)/(1 + |r|) by measurement (docs/performance.md, third
+/// session): inside the gas, at the scale of the grid, the shear layers beside fast liquid
+/// are unresolved, and the sharper limiter fed them. Dam break 128² to t = 1 s: largest gas
+/// speed 19.4 → 11.2 m/s, 2523 → 2198 steps; 256²: 38.0 → 33.7 m/s; front error against
+/// Martin & Moyce 0.0283/0.0461 → 0.0268/0.0451 at 64²/128²; the price, 128² against 256²
+/// at t = 0.3 s: φ 0.0019 → 0.0024, front 0.0161 → 0.0178 a.
 #[inline]
-fn van_leer(r: f64) -> f64 {
-    (r + r.abs()) / (1.0 + r.abs())
+fn minmod(r: f64) -> f64 {
+    r.clamp(0.0, 1.0)
 }
 
 /// Across the interface the stencil mixes liquid and gas velocities, and a second-order
@@ -42,10 +48,10 @@ fn van_leer(r: f64) -> f64 {
 /// is not a convex combination of the neighbours any more: with the mass-weighted update
 /// uⁿ⁺¹ = (mⁿ u − Σ M_f ũ_f)/mⁿ⁺¹ the correction ũ_f − u_up is multiplied by M_f/mⁿ⁺¹,
 /// a "mass Courant number" of up to ρ_l/ρ_g (a liquid-laden CV draining into gas, or liquid
-/// entering a gas CV). So the face value is second order (van Leer) only where both control
+/// entering a gas CV). So the face value is second order (minmod) only where both control
 /// volumes are single-phase, their densities within `SINGLE_PHASE` (as a fraction of φ) of
 /// ρ_g or ρ_l, and first-order upwind (a convex, bounded update) in the interface band.
-/// Measured, dam break 128² to t = 1 s: with a density-ratio switch at 1.5 instead (which
+/// Measured (second session, van Leer), dam break 128² to t = 1 s: with a density-ratio switch at 1.5 instead (which
 /// let CVs with φ up to 5·10⁻⁴ of liquid, or liquid CVs with φ > 0.67, take the second-order
 /// value), a sustained gas wall jet at 11–13 m/s ran along the walls ahead of the thin
 /// run-up sheet (t = 0.40–0.65 s) and the largest speed reached 25.6 m/s; with this test
@@ -53,7 +59,7 @@ fn van_leer(r: f64) -> f64 {
 const SINGLE_PHASE: f64 = 1e-6;
 
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind;
-/// second order (van Leer) when the control volumes' densities `rho_up`, `rho_down` both
+/// second order (minmod) when the control volumes' densities `rho_up`, `rho_down` both
 /// lie outside (`lo`, `hi`), i.e. both are single-phase, upwind otherwise.
 #[inline]
 fn face_value(
@@ -90,7 +96,7 @@ fn limited(far: f64, up: f64, down: f64) -> f64 {
     if delta == 0.0 {
         return up;
     }
-    up + 0.5 * van_leer((up - far) / delta) * delta
+    up + 0.5 * minmod((up - far) / delta) * delta
 }
 
 /// Density of the u-control volume of face (i, j): the mean of its two cells (the one
