@@ -1183,9 +1183,10 @@ fn dam_break_max_speed(n: usize) {
 }
 
 /// The liquid itself (φ > ½) stays below 10 m/s to t = 1 s: the run-up jet on the right wall
-/// is its fastest part (7.4 m/s at 128², 8.4 m/s at 256², 2026-12; twice the 3.5 m/s surge,
-/// as the thin jet of a wall impact is). A bound on the liquid, not on the gas beside it:
-/// see docs/validation.md, stress, for why the gas speed is not grid-converged.
+/// is its fastest part (7.3 m/s at 128², 9.2 m/s at 256²; twice the 3.5 m/s surge, as the
+/// thin jet of a wall impact is; more than 10 m/s at 512², so no test there). A bound on the
+/// liquid, not on the gas beside it: see docs/validation.md, stress, for why the gas speed
+/// is not grid-converged.
 fn dam_break_liquid_speed(n: usize) {
     let st = dam_break_speeds(n);
     assert!(
