@@ -99,19 +99,6 @@ fn limited(far: f64, up: f64, down: f64) -> f64 {
     up + 0.5 * minmod((up - far) / delta) * delta
 }
 
-/// Density of the u-control volume of face (i, j): the mean of its two cells (the one
-/// inside cell at a wall face), for the single-phase switch.
-#[inline(always)]
-fn u_cv_density(g: &Grid, rho: &[f64], i: usize, j: usize) -> f64 {
-    0.5 * (rho[g.c(i.saturating_sub(1), j)] + rho[g.c(i.min(g.nx - 1), j)])
-}
-
-/// Density of the v-control volume of face (i, j), as [`u_cv_density`].
-#[inline(always)]
-fn v_cv_density(g: &Grid, rho: &[f64], i: usize, j: usize) -> f64 {
-    0.5 * (rho[g.c(i, j.saturating_sub(1))] + rho[g.c(i, j.min(g.ny - 1))])
-}
-
 #[derive(Clone)]
 pub struct Momentum {
     /// Mass fluxes through cell faces over the step [kg/m³ × fraction of h²].
@@ -195,24 +182,30 @@ impl Momentum {
         pure: (f64, f64),
     ) {
         let (nx, ny) = (g.nx, g.ny);
-        let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
         let stride = nx + 1;
         // u control volumes (interior faces i = 1..nx-1, spanning cells i-1 and i):
         // fluxes at cell centres, each computed once and shared by its two neighbours.
         for j in 0..ny {
+            // row slices: u-faces 0..=nx and cells 0..nx of row j (no per-access indexing)
+            let faces = j * (nx + 1)..(j + 1) * (nx + 1);
+            let (u_row, m_row) = (&u[faces.clone()], &self.mass_x[faces]);
+            let rho_row = &rho_b[j * nx..(j + 1) * nx];
+            // density of the u-control volume of face a (its two cells; one at a wall)
+            let cv = |a: usize| 0.5 * (rho_row[a.saturating_sub(1)] + rho_row[a.min(nx - 1)]);
+            let cells = j * nx..(j + 1) * nx;
+            let flux = &mut self.flux_a[cells.clone()];
+            let mass = &mut self.mass_a[cells];
             for c in 0..nx {
-                let m = 0.5 * (self.mass_x[g.u(c, j)] + self.mass_x[g.u(c + 1, j)]);
-                let uf = |a: isize| u[g.u(ci(a, nx), j)];
-                let rf = |a: isize| u_cv_density(g, rho_b, ci(a, nx), j);
-                let (c0, c1) = (c as isize, c as isize + 1);
-                let val = upwind_value(
-                    m,
-                    [uf(c0 - 1), uf(c0), uf(c1), uf(c1 + 1)],
-                    [rf(c0), rf(c1)],
-                    pure,
-                );
-                self.flux_a[g.c(c, j)] = m * val;
-                self.mass_a[g.c(c, j)] = m;
+                let m = 0.5 * (m_row[c] + m_row[c + 1]);
+                let w = [
+                    u_row[c.saturating_sub(1)],
+                    u_row[c],
+                    u_row[c + 1],
+                    u_row[(c + 2).min(nx)],
+                ];
+                let val = upwind_value(m, w, [cv(c), cv(c + 1)], pure);
+                flux[c] = m * val;
+                mass[c] = m;
             }
         }
         for j in 0..ny {
@@ -227,19 +220,31 @@ impl Momentum {
         }
         // v control volumes: fluxes at the corners (col, j); zero on the side walls.
         for j in 1..ny {
+            let v_row = &v[j * nx..(j + 1) * nx];
+            let (m_s, m_n) = (
+                &self.mass_x[(j - 1) * (nx + 1)..j * (nx + 1)],
+                &self.mass_x[j * (nx + 1)..(j + 1) * (nx + 1)],
+            );
+            let (below, above) = (&rho_b[(j - 1) * nx..j * nx], &rho_b[j * nx..(j + 1) * nx]);
+            let corners = j * stride..(j + 1) * stride;
+            let flux = &mut self.flux_b[corners.clone()];
+            let mass = &mut self.mass_b[corners];
             for col in 1..nx {
-                let m = 0.5 * (self.mass_x[g.u(col, j - 1)] + self.mass_x[g.u(col, j)]);
-                let vc = |a: isize| v[g.v(ci(a, nx - 1), j)];
-                let rc = |a: isize| v_cv_density(g, rho_b, ci(a, nx - 1), j);
-                let (c0, c1) = (col as isize - 1, col as isize);
-                let val = upwind_value(
-                    m,
-                    [vc(c0 - 1), vc(c0), vc(c1), vc(c1 + 1)],
-                    [rc(c0), rc(c1)],
-                    pure,
-                );
-                self.flux_b[j * stride + col] = m * val;
-                self.mass_b[j * stride + col] = m;
+                let m = 0.5 * (m_s[col] + m_n[col]);
+                let w = [
+                    v_row[col.saturating_sub(2)],
+                    v_row[col - 1],
+                    v_row[col],
+                    v_row[(col + 1).min(nx - 1)],
+                ];
+                // densities of the v-control volumes of faces col − 1 and col
+                let r = [
+                    0.5 * (below[col - 1] + above[col - 1]),
+                    0.5 * (below[col] + above[col]),
+                ];
+                let val = upwind_value(m, w, r, pure);
+                flux[col] = m * val;
+                mass[col] = m;
             }
         }
         for j in 1..ny {
@@ -266,23 +271,31 @@ impl Momentum {
         pure: (f64, f64),
     ) {
         let (nx, ny) = (g.nx, g.ny);
-        let ci = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
         let stride = nx + 1;
         // u control volumes: fluxes at the corners (i, row); zero on the floor and lid.
         for row in 1..ny {
+            let u_row = |b: usize| &u[b * (nx + 1)..(b + 1) * (nx + 1)];
+            let (u_far, u_lo, u_hi, u_next) = (
+                u_row(row.saturating_sub(2)),
+                u_row(row - 1),
+                u_row(row),
+                u_row((row + 1).min(ny - 1)),
+            );
+            let m_row = &self.mass_y[row * nx..(row + 1) * nx];
+            let (lo, hi) = (
+                &rho_b[(row - 1) * nx..row * nx],
+                &rho_b[row * nx..(row + 1) * nx],
+            );
+            let corners = row * stride..(row + 1) * stride;
+            let flux = &mut self.flux_b[corners.clone()];
+            let mass = &mut self.mass_b[corners];
             for i in 1..nx {
-                let m = 0.5 * (self.mass_y[g.v(i - 1, row)] + self.mass_y[g.v(i, row)]);
-                let uc = |b: isize| u[g.u(i, ci(b, ny - 1))];
-                let rc = |b: isize| u_cv_density(g, rho_b, i, ci(b, ny - 1));
-                let (r0, r1) = (row as isize - 1, row as isize);
-                let val = upwind_value(
-                    m,
-                    [uc(r0 - 1), uc(r0), uc(r1), uc(r1 + 1)],
-                    [rc(r0), rc(r1)],
-                    pure,
-                );
-                self.flux_b[row * stride + i] = m * val;
-                self.mass_b[row * stride + i] = m;
+                let m = 0.5 * (m_row[i - 1] + m_row[i]);
+                // densities of the u-control volumes of face i in rows row − 1 and row
+                let r = [0.5 * (lo[i - 1] + lo[i]), 0.5 * (hi[i - 1] + hi[i])];
+                let val = upwind_value(m, [u_far[i], u_lo[i], u_hi[i], u_next[i]], r, pure);
+                flux[i] = m * val;
+                mass[i] = m;
             }
         }
         for j in 0..ny {
@@ -298,19 +311,34 @@ impl Momentum {
         // v control volumes (interior faces j = 1..ny-1, spanning cells j-1 and j):
         // fluxes at cell centres.
         for c in 0..ny {
+            // row slices: the v-face rows c − 1 … c + 2 (clamped to the walls) and the cell
+            // rows whose means are the densities of v-control volumes c and c + 1
+            let v_row = |b: usize| &v[b * nx..(b + 1) * nx];
+            let (v_far, v_lo, v_hi, v_next) = (
+                v_row(c.saturating_sub(1)),
+                v_row(c),
+                v_row(c + 1),
+                v_row((c + 2).min(ny)),
+            );
+            let (m_lo, m_hi) = (
+                &self.mass_y[c * nx..(c + 1) * nx],
+                &self.mass_y[(c + 1) * nx..(c + 2) * nx],
+            );
+            let rho_row = |b: usize| &rho_b[b * nx..(b + 1) * nx];
+            let (below, centre, above) = (
+                rho_row(c.saturating_sub(1)),
+                rho_row(c),
+                rho_row((c + 1).min(ny - 1)),
+            );
+            let cells = c * nx..(c + 1) * nx;
+            let flux = &mut self.flux_a[cells.clone()];
+            let mass = &mut self.mass_a[cells];
             for i in 0..nx {
-                let m = 0.5 * (self.mass_y[g.v(i, c)] + self.mass_y[g.v(i, c + 1)]);
-                let vf = |b: isize| v[g.v(i, ci(b, ny))];
-                let rf = |b: isize| v_cv_density(g, rho_b, i, ci(b, ny));
-                let (c0, c1) = (c as isize, c as isize + 1);
-                let val = upwind_value(
-                    m,
-                    [vf(c0 - 1), vf(c0), vf(c1), vf(c1 + 1)],
-                    [rf(c0), rf(c1)],
-                    pure,
-                );
-                self.flux_a[g.c(i, c)] = m * val;
-                self.mass_a[g.c(i, c)] = m;
+                let m = 0.5 * (m_lo[i] + m_hi[i]);
+                let r = [0.5 * (below[i] + centre[i]), 0.5 * (centre[i] + above[i])];
+                let val = upwind_value(m, [v_far[i], v_lo[i], v_hi[i], v_next[i]], r, pure);
+                flux[i] = m * val;
+                mass[i] = m;
             }
         }
         for j in 1..ny {
