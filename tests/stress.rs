@@ -1,9 +1,9 @@
 //! Stability under stress (issue 7): density ratios 1000 and 10000 with heavy and light
 //! particles, spring stiffness up to 1e7, a particle thrown at 20 m/s at a wall and at
 //! another particle (no tunnelling), a CFL number set too high, randomized scenes as
-//! property tests, a failure provoked on purpose (diagnosis and valid outputs), and, behind
-//! a 10-second sloshing run with particles (about 7 s), the dam break's liquid speed at 128²
-//! to t = 1 s, and, behind `#[ignore]` (`cargo test --release --test stress -- --ignored
+//! property tests, a failure provoked on purpose (diagnosis and valid outputs), a 10-second
+//! sloshing run with particles (about 7 s), the dam break's liquid speed at 128² to t = 1 s
+//! (about 5 s), and, behind `#[ignore]` (`cargo test --release --test stress -- --ignored
 //! --nocapture`), the long runs: the liquid speed at 256², and the dam break's `max_speed`
 //! (gas included) at 128² and 256² to t = 1 s, which fail today.
 //!
@@ -1033,7 +1033,8 @@ proptest! {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Long runs: the sloshing run, and (ignored) the dam break to t = 1 s
+// Long runs: the sloshing run, the dam break's liquid speed at 128² to t = 1 s, and (ignored)
+// the 256² liquid speed and the dam break's `max_speed` to t = 1 s
 // (`cargo test --release --test stress -- --ignored --nocapture`)
 
 #[test]
@@ -1211,15 +1212,16 @@ fn dam_break_liquid_speed_stays_below_10_m_s_at_256() {
 #[test]
 #[ignore = "long (6 s), and fails: at 128² the gas reaches 11.2 m/s at t = 0.647 s in cell (0, 125), \
             where the jet along the lid meets the left wall and the gas of the corner escapes down a \
-            gap (≤ 9.8 m/s elsewhere; the liquid 7.3 m/s); docs/validation.md, stress"]
+            gap, and 10.1 m/s at t = 1.0 s low on the left (≤ 9.8 m/s elsewhere; the liquid 7.3 m/s); \
+            docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_128() {
     dam_break_max_speed(128);
 }
 
 #[test]
 #[ignore = "long (1.1 minutes), and fails: at 256² the gas reaches 33.7 m/s at t = 0.692 s in cell (0, 246) \
-            (the same corner, a gap closing over a gas pocket), 12.9 m/s beside the run-up sheet at \
-            t = 0.39–0.42 s and 15–20 m/s low on the left at 0.86–0.96 s (the liquid, φ > ½, reaches \
+            (the same corner, a gap closing over a gas pocket), 12.1–12.9 m/s beside the run-up sheet at \
+            t = 0.39–0.45 s and 15–20 m/s low on the left at 0.86–0.96 s (the liquid, φ > ½, reaches \
             9.2 m/s); docs/validation.md, stress"]
 fn dam_break_max_speed_stays_below_10_m_s_at_256() {
     dam_break_max_speed(256);

@@ -1,6 +1,8 @@
 //! Phase timing of the dam break: cargo run --release --bin fluid_profile -- N T_END [KEY=VALUE...]
-//! (wall time, per-cell cost, CG iterations, max speed, volume drift; WHERE=1 prints where
-//! the largest speed is every 100 steps).
+//! (wall time, per-cell cost, CG iterations, max speed and max liquid speed, volume drift,
+//! front error). Environment: WHERE=1 prints where the largest speed is every EVERY steps
+//! (default 100) from t = AFTER on (default 0); PATCH=k adds the φ and cell velocities of the
+//! (2k + 1)² cells around it.
 use sieveflow::case;
 use sieveflow::sim::Simulation;
 use std::time::Instant;
@@ -24,7 +26,8 @@ fn main() {
     let every: u64 = std::env::var("EVERY")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(100);
+        .unwrap_or(100)
+        .max(1);
     let after: f64 = std::env::var("AFTER")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -60,13 +63,13 @@ fn main() {
                 .ok()
                 .and_then(|s| s.parse::<isize>().ok())
             {
-                // φ, speed and pressure of the cells around the fastest one (top row first).
+                // φ and cell velocity (u, v) around the fastest cell, top row first.
                 for jj in (-k..=k).rev() {
                     let mut line = String::new();
                     for ii in -k..=k {
                         let (a, b) = (at.0 as isize + ii, at.1 as isize + jj);
                         if a < 0 || b < 0 || a >= g.nx as isize || b >= g.ny as isize {
-                            line.push_str("        .         ");
+                            line.push_str("        .        ");
                             continue;
                         }
                         let c = g.c(a as usize, b as usize);
