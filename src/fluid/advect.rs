@@ -52,10 +52,10 @@ fn minmod(r: f64) -> f64 {
 /// volumes are single-phase, their densities within `SINGLE_PHASE` (as a fraction of φ) of
 /// ρ_g or ρ_l, and first-order upwind (a convex, bounded update) in the interface band.
 /// Measured (second session, van Leer), dam break 128² to t = 1 s: with a density-ratio
-/// switch at 1.5 instead (which let CVs with φ up to 5·10⁻⁴ of liquid, or liquid CVs with φ > 0.67, take the second-order
-/// value), a sustained gas wall jet at 11–13 m/s ran along the walls ahead of the thin
-/// run-up sheet (t = 0.40–0.65 s) and the largest speed reached 25.6 m/s; with this test
-/// the gas there moves at the liquid's ≈ 7 m/s.
+/// switch at 1.5 instead (which let CVs with φ up to 5·10⁻⁴ of liquid, or liquid CVs with
+/// φ > 0.67, take the second-order value), a sustained gas wall jet at 11–13 m/s ran along
+/// the walls ahead of the thin run-up sheet (t = 0.40–0.65 s) and the largest speed reached
+/// 25.6 m/s; with this test the gas there moves at the liquid's ≈ 7 m/s.
 const SINGLE_PHASE: f64 = 1e-6;
 
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind;
