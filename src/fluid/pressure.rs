@@ -409,7 +409,7 @@ impl Pressure {
         let mut it = 0;
         if rr > target {
             self.precondition();
-            let mut rz = dot_mixed(&self.r, &self.levels[0].x);
+            let mut rz = dot(&self.r, &self.levels[0].x);
             for (d, &z) in self.d.iter_mut().zip(&self.levels[0].x) {
                 *d = z as f64;
             }
@@ -427,7 +427,7 @@ impl Pressure {
                     break;
                 }
                 self.precondition();
-                let rz_new = dot_mixed(&self.r, &self.levels[0].x);
+                let rz_new = dot(&self.r, &self.levels[0].x);
                 let beta = rz_new / rz;
                 rz = rz_new;
                 for (d, &z) in self.d.iter_mut().zip(&self.levels[0].x) {
@@ -450,36 +450,19 @@ impl Pressure {
 /// (a single running sum is a serial chain it may not reorder).
 const LANES: usize = 8;
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// a·b summed in f64, b in f64 (CG's d·q) or f32 (r·z with z the V-cycle's result).
+fn dot<T: Copy + Into<f64>>(a: &[f64], b: &[T]) -> f64 {
     let mut acc = [0.0; LANES];
     let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let tail: f64 = ca
         .remainder()
         .iter()
         .zip(cb.remainder())
-        .map(|(x, y)| x * y)
+        .map(|(x, &y)| x * y.into())
         .sum();
     for (x, y) in ca.zip(cb) {
         for l in 0..LANES {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    acc.iter().sum::<f64>() + tail
-}
-
-/// r·z with z the V-cycle's f32 result, summed in f64.
-fn dot_mixed(r: &[f64], z: &[f32]) -> f64 {
-    let mut acc = [0.0; LANES];
-    let (cr, cz) = (r.chunks_exact(LANES), z.chunks_exact(LANES));
-    let tail: f64 = cr
-        .remainder()
-        .iter()
-        .zip(cz.remainder())
-        .map(|(x, &y)| x * y as f64)
-        .sum();
-    for (x, y) in cr.zip(cz) {
-        for l in 0..LANES {
-            acc[l] += x[l] * y[l] as f64;
+            acc[l] += x[l] * y[l].into();
         }
     }
     acc.iter().sum::<f64>() + tail
