@@ -287,25 +287,22 @@ impl Fluid {
 
     /// Largest speed at a cell centre, gas included [m/s].
     pub fn max_speed(&self) -> f64 {
-        let g = self.grid;
-        let mut m: f64 = 0.0;
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let [a, b] = self.cell_velocity(i, j);
-                m = m.max(a * a + b * b);
-            }
-        }
-        m.sqrt()
+        self.max_cell_speed(|_| true)
     }
 
     /// Largest speed at the centre of a liquid cell (φ > ½) [m/s]: the liquid's own motion,
     /// without the gas beside it (docs/validation.md, stress: why the two differ).
     pub fn max_liquid_speed(&self) -> f64 {
+        self.max_cell_speed(|phi| phi > 0.5)
+    }
+
+    /// Largest cell-centre speed over the cells whose liquid fraction passes `counted`.
+    fn max_cell_speed(&self, counted: impl Fn(f64) -> bool) -> f64 {
         let g = self.grid;
         let mut m: f64 = 0.0;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                if self.phi[g.c(i, j)] > 0.5 {
+                if counted(self.phi[g.c(i, j)]) {
                     let [a, b] = self.cell_velocity(i, j);
                     m = m.max(a * a + b * b);
                 }
