@@ -507,19 +507,9 @@ fn stiff_trapping_particles_hold_the_moving_ones_in_fig3() {
 /// Where the largest fluid speed is: (speed, cell i, j, φ there, α there).
 fn where_fastest(sim: &Simulation) -> (f64, usize, usize, f64, f64) {
     let f = sim.fluid.as_ref().unwrap();
-    let g = *f.grid();
-    let mut best = (0.0, 0, 0, 0.0, 0.0);
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            let [a, b] = f.cell_velocity(i, j);
-            let s = (a * a + b * b).sqrt();
-            if s > best.0 {
-                let c = g.c(i, j);
-                best = (s, i, j, f.liquid_fraction()[c], f.solid_fraction()[c]);
-            }
-        }
-    }
-    best
+    let (s, [i, j]) = f.fastest_cell(|_| true);
+    let c = f.grid().c(i, j);
+    (s, i, j, f.liquid_fraction()[c], f.solid_fraction()[c])
 }
 
 #[test]

@@ -41,18 +41,9 @@ fn main() {
         front.push((sim.t, f.front_x()));
         if std::env::var("WHERE").is_ok() && sim.t >= after && sim.steps % every == 0 {
             let g = *f.grid();
-            let (mut best, mut at) = (0.0, (0, 0));
-            for j in 0..g.ny {
-                for i in 0..g.nx {
-                    let [a, b] = f.cell_velocity(i, j);
-                    let s = (a * a + b * b).sqrt();
-                    if s > best {
-                        best = s;
-                        at = (i, j);
-                    }
-                }
-            }
-            let phi = f.liquid_fraction()[g.c(at.0, at.1)];
+            let (best, [ai, aj]) = f.fastest_cell(|_| true);
+            let at = (ai, aj);
+            let phi = f.liquid_fraction()[g.c(ai, aj)];
             println!(
                 "t={:.3} max {best:.2} at cell {at:?} phi={phi:.3} liquid {:.2} front={:.3}",
                 sim.t,

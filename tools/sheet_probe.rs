@@ -43,23 +43,12 @@ fn main() {
         sim.step().unwrap_or_else(|e| panic!("{e:?}"));
         let f = sim.fluid.as_ref().unwrap();
         let g = *f.grid();
-        let (mut best, mut at) = (0.0f64, (0, 0));
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let [a, b] = f.cell_velocity(i, j);
-                let s = (a * a + b * b).sqrt();
-                let phi = f.liquid_fraction()[g.c(i, j)];
-                if phi < 1e-6 && s > best {
-                    (best, at) = (s, (i, j));
-                } else if phi > 0.5 {
-                    liquid_max = liquid_max.max(s);
-                }
-            }
-        }
+        let (best, at) = f.fastest_cell(|phi| phi < 1e-6);
         gas_max = gas_max.max(best);
+        liquid_max = liquid_max.max(f.max_liquid_speed());
         if sim.steps % 40 == 0 {
             let (tail, head) = ((0.2 + V * sim.t) / g.h, (0.5 + V * sim.t) / g.h);
-            let y = at.1 as f64 + 0.5;
+            let y = at[1] as f64 + 0.5;
             println!(
                 "t={:.4} gas {best:.2} m/s in cell {at:?}: {:+.1} cells from the trailing end, {:+.1} from the head",
                 sim.t,

@@ -298,17 +298,26 @@ impl Fluid {
 
     /// Largest cell-centre speed over the cells whose liquid fraction passes `counted`.
     fn max_cell_speed(&self, counted: impl Fn(f64) -> bool) -> f64 {
+        self.fastest_cell(counted).0
+    }
+
+    /// The fastest cell among those whose liquid fraction passes `counted`: its cell-centre
+    /// speed [m/s] and (i, j) (the first one found on a tie; (0, 0) with speed 0 if none).
+    pub fn fastest_cell(&self, counted: impl Fn(f64) -> bool) -> (f64, [usize; 2]) {
         let g = self.grid;
-        let mut m: f64 = 0.0;
+        let (mut m, mut at) = (0.0f64, [0, 0]);
         for j in 0..g.ny {
             for i in 0..g.nx {
                 if counted(self.phi[g.c(i, j)]) {
                     let [a, b] = self.cell_velocity(i, j);
-                    m = m.max(a * a + b * b);
+                    let s2 = a * a + b * b;
+                    if s2 > m {
+                        (m, at) = (s2, [i, j]);
+                    }
                 }
             }
         }
-        m.sqrt()
+        (m.sqrt(), at)
     }
 
     /// Surge front: centre x of the right-most bottom-row cell with φ > ½ [m].
