@@ -1,4 +1,4 @@
-//! Solid and fluid coupled as in MICS (method.md, "How the solid and the fluid are
+//! Solid and fluid coupled as in MICS (docs/method.md, "How the solid and the fluid are
 //! coupled"): the disks are one more phase of the same flow.
 //!
 //! - `rasterize`: the solid fraction α of every cell and every staggered face, from each
@@ -13,7 +13,7 @@
 //!   is divergence-free, so φ is always advected by a solenoidal velocity (method.md,
 //!   steps 3–7, with step 6 moved ahead of the projection: one pressure solve per step).
 
-use crate::bodies::Bodies;
+use crate::contact::Bodies;
 use crate::fluid::Fluid;
 
 /// Sub-samples per cell side for cells the disk boundary cuts (area error ≲ 1/(2·8²)).
@@ -52,18 +52,40 @@ struct Footprint {
     v_faces: Vec<(usize, f64)>,
 }
 
+/// One footprint per slot of the particle store.
 pub struct Coupling {
     footprints: Vec<Footprint>,
-    radius: Vec<f64>,
-    density: Vec<f64>,
 }
 
 impl Coupling {
-    pub fn new(bodies: &Bodies, radii: Vec<f64>, densities: Vec<f64>) -> Self {
+    pub fn new(bodies: &Bodies) -> Self {
         Coupling {
             footprints: (0..bodies.len()).map(|_| Footprint::default()).collect(),
-            radius: radii,
-            density: densities,
+        }
+    }
+
+    /// Footprints held (one per slot).
+    pub fn len(&self) -> usize {
+        self.footprints.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.footprints.is_empty()
+    }
+
+    /// A disk was appended to the store: α at its position on the next `rasterize`.
+    pub fn inserted(&mut self) {
+        self.footprints.push(Footprint::default());
+    }
+
+    /// The disk in `slot` leaves: its solid fraction and mass leave the grid now (the
+    /// caller re-rasterizes the rest, which may share its cells).
+    pub fn removing(&mut self, slot: usize, fluid: &mut Fluid) {
+        let fp = self.footprints.remove(slot);
+        let (alpha, mass) = fluid.solids_mut();
+        for &(c, _) in &fp.cells {
+            alpha[c] = 0.0;
+            mass[c] = 0.0;
         }
     }
 
@@ -83,7 +105,8 @@ impl Coupling {
         }
         for (k, fp) in self.footprints.iter_mut().enumerate() {
             let s = bodies.state(k);
-            let (r, sigma) = (self.radius[k], self.density[k]);
+            let p = bodies.particles.props(k);
+            let (r, sigma) = (p.radius, p.density);
             fp.cells.clear();
             fp.u_faces.clear();
             fp.v_faces.clear();
@@ -154,7 +177,7 @@ impl Coupling {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
         let s = bodies.state(k);
-        let solid_density = self.density[k] * g.cell_area();
+        let solid_density = bodies.particles.props(k).density * g.cell_area();
         let [mut fx, mut fy, mut torque] = [0.0; 3];
         for &(c, a) in &self.footprints[k].cells {
             let (i, j) = (c % nx, c / nx);
@@ -181,7 +204,8 @@ impl Coupling {
         for k in 0..self.footprints.len() {
             let [fx, fy, torque] = self.integrate(k, fluid, bodies, viscous);
             // a pressure through a disk's centre exerts no torque: only the viscous one counts
-            bodies.set_fluid_force(k, fx, fy, if viscous.is_some() { torque } else { 0.0 });
+            let torque = if viscous.is_some() { torque } else { 0.0 };
+            bodies.particles.set_fluid_force(k, [fx, fy, torque]);
         }
     }
 

@@ -2,8 +2,9 @@
 //! Errors are values here; `main` alone turns them into messages and exit codes.
 
 use crate::case::{self, LoadedCase};
-use crate::record::{self, Outcome, RecordOptions, Recorder};
-use crate::sim::{FrameSink, Simulation, Stop};
+use crate::output::{FrameSink, View};
+use crate::record::{self, CaseText, Outcome, RecordOptions, Recorder};
+use crate::sim::{Simulation, Stop};
 use crate::summary::{Frame, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -59,7 +60,7 @@ struct Collector {
 }
 
 impl FrameSink for Collector {
-    fn frame(&mut self, _sim: &Simulation, frame: &Frame) {
+    fn frame(&mut self, _view: &View, frame: &Frame) {
         self.frames.push(frame.clone());
     }
 }
@@ -70,8 +71,8 @@ struct Progress {
 }
 
 impl FrameSink for Progress {
-    fn frame(&mut self, sim: &Simulation, frame: &Frame) {
-        let rate = sim.steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+    fn frame(&mut self, view: &View, frame: &Frame) {
+        let rate = view.steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
         self.bar.set_position((frame.t * 1e6) as u64);
         self.bar
             .set_message(format!("t = {:.4} s, {:.0} steps/s", frame.t, rate));
@@ -81,9 +82,9 @@ impl FrameSink for Progress {
 struct Sinks<'a>(Vec<&'a mut dyn FrameSink>);
 
 impl FrameSink for Sinks<'_> {
-    fn frame(&mut self, sim: &Simulation, frame: &Frame) {
+    fn frame(&mut self, view: &View, frame: &Frame) {
         for s in self.0.iter_mut() {
-            s.frame(sim, frame);
+            s.frame(view, frame);
         }
     }
 }
@@ -113,8 +114,12 @@ pub fn execute(
     let record_options = RecordOptions {
         live: opts.live.clone(),
     };
+    let case_text = CaseText {
+        path: case.path.clone(),
+        toml: case.effective_toml.clone(),
+    };
     let mut recorder =
-        Recorder::create_with(&mcap, &case, &record_options).map_err(RunError::Output)?;
+        Recorder::create_with(&mcap, &case_text, &record_options).map_err(RunError::Output)?;
     if let Some(url) = recorder.live_url() {
         eprintln!("live: {url} (Foxglove: Open connection, Foxglove WebSocket)");
     }

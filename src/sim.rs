@@ -1,16 +1,12 @@
 //! The simulation: owns the parts and advances them in the order of one coupled step.
 
-use crate::bodies::Bodies;
-use crate::case::{Kind, Scene};
+use crate::contact::Bodies;
 use crate::coupling::Coupling;
 use crate::fluid::Fluid;
+use crate::output::{FrameSink, View};
+use crate::scene::{Kind, Particle, Scene, SPEED_LIMIT};
 use crate::summary::{Frame, ParticleFrame, ParticleInfo, Retention};
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// Receives every output frame as it is made (recorder, progress bar).
-pub trait FrameSink {
-    fn frame(&mut self, sim: &Simulation, frame: &Frame);
-}
 
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,10 +16,6 @@ pub enum Stop {
     /// SIGINT (Ctrl-C).
     Interrupted,
 }
-
-/// A fluid or particle speed beyond this is taken as a blow-up [m/s] (the dam-break surge
-/// is 3.5 m/s; rapier caps a body's speed here, so beyond it motion is no longer physics).
-pub const SPEED_LIMIT: f64 = 1.0e3;
 
 pub struct Simulation {
     pub scene: Scene,
@@ -38,22 +30,20 @@ pub struct Simulation {
     last_dt: f64,
     /// Index of the next output frame.
     next_frame: u64,
-    max_displacement: Vec<f64>,
 }
 
 impl Simulation {
     pub fn new(scene: Scene) -> Self {
-        let bodies = (!scene.particles.is_empty()).then(|| Bodies::new(&scene));
+        let bodies = (!scene.particles.is_empty()).then(|| {
+            Bodies::new(&scene.particles, &scene.contact, scene.size, scene.gravity)
+        });
         let mut fluid = scene
             .fluid
             .as_ref()
             .map(|f| Fluid::new(f, scene.size, scene.gravity));
-        let n = scene.particles.len();
         let mut coupling = None;
         if let (Some(f), Some(b)) = (fluid.as_mut(), bodies.as_ref()) {
-            let radii = scene.particles.iter().map(|p| p.radius()).collect();
-            let densities = scene.particles.iter().map(|p| p.density).collect();
-            let mut c = Coupling::new(b, radii, densities);
+            let mut c = Coupling::new(b);
             c.rasterize(b, f);
             f.reset_initial_volume();
             coupling = Some(c);
@@ -67,7 +57,53 @@ impl Simulation {
             steps: 0,
             last_dt: 0.0,
             next_frame: 0,
-            max_displacement: vec![0.0; n],
+        }
+    }
+
+    /// Adds a disk between steps and returns its id (never reused). The caller places it
+    /// inside the box, apart from the other disks. Its solid fraction is in the grid at once.
+    pub fn insert_particle(&mut self, p: &Particle) -> usize {
+        let (scene, t) = (&self.scene, self.t);
+        let bodies = self
+            .bodies
+            .get_or_insert_with(|| Bodies::new(&[], &scene.contact, scene.size, scene.gravity));
+        let id = bodies.insert(p, t);
+        if let Some(fluid) = &mut self.fluid {
+            let coupling = self.coupling.get_or_insert_with(|| Coupling::new(bodies));
+            if coupling.len() < bodies.len() {
+                coupling.inserted();
+            }
+            coupling.rasterize(bodies, fluid);
+        }
+        id
+    }
+
+    /// Removes particle `id` between steps; its solid fraction leaves the grid at once.
+    /// Returns false when no such particle is in the run.
+    pub fn remove_particle(&mut self, id: usize) -> bool {
+        let Some(bodies) = &mut self.bodies else {
+            return false;
+        };
+        let Some(slot) = bodies.particles.slot_of(id) else {
+            return false;
+        };
+        if let (Some(fluid), Some(coupling)) = (&mut self.fluid, &mut self.coupling) {
+            coupling.removing(slot, fluid);
+            bodies.remove(slot, self.t);
+            coupling.rasterize(bodies, fluid);
+        } else {
+            bodies.remove(slot, self.t);
+        }
+        true
+    }
+
+    /// What a frame sink sees.
+    pub fn view(&self) -> View<'_> {
+        View {
+            scene: &self.scene,
+            particles: self.bodies.as_ref().map(|b| &b.particles),
+            fluid: self.fluid.as_ref(),
+            steps: self.steps,
         }
     }
 
@@ -99,8 +135,8 @@ impl Simulation {
                 let h = f.grid().h;
                 for i in 0..b.len() {
                     let s = b.state(i);
-                    let speed =
-                        s.vx.abs() + s.vy.abs() + s.omega.abs() * self.scene.particles[i].radius();
+                    let r = b.particles.props(i).radius;
+                    let speed = s.vx.abs() + s.vy.abs() + s.omega.abs() * r;
                     if speed > 0.0 {
                         dt = dt.min(f.cfl * h / speed);
                     }
@@ -115,7 +151,7 @@ impl Simulation {
         remaining / n
     }
 
-    /// One coupled step (method.md, "How the solid and the fluid are coupled").
+    /// One coupled step (docs/method.md, "How the solid and the fluid are coupled").
     pub fn step(&mut self) -> Result<(), Stop> {
         let dt = self.next_dt();
         match (&mut self.fluid, &mut self.bodies, &mut self.coupling) {
@@ -155,12 +191,14 @@ impl Simulation {
                 self.t, self.steps
             )));
         }
-        let Some(bodies) = &self.bodies else {
+        let Some(bodies) = &mut self.bodies else {
             return Ok(());
         };
         let [w, h] = self.scene.size;
-        for i in 0..bodies.len() {
-            let s = bodies.state(i);
+        for slot in 0..bodies.len() {
+            let s = bodies.state(slot);
+            let p = bodies.particles.props(slot);
+            let (i, r) = (p.id, p.radius);
             let values = [s.x, s.y, s.vx, s.vy, s.angle, s.omega];
             if values.iter().any(|v| !v.is_finite()) {
                 return Err(Stop::Failed(format!(
@@ -175,17 +213,13 @@ impl Simulation {
                     self.t, s.x, s.y
                 )));
             }
-            let r = self.scene.particles[i].radius();
             if s.x < -r || s.x > w + r || s.y < -r || s.y > h + r {
                 return Err(Stop::Failed(format!(
                     "particle {i} left the box: centre ({:.6}, {:.6}) m at t = {:.6} s",
                     s.x, s.y, self.t
                 )));
             }
-            if let Some(a) = bodies.anchor(i) {
-                let d = ((s.x - a[0]).powi(2) + (s.y - a[1]).powi(2)).sqrt();
-                self.max_displacement[i] = self.max_displacement[i].max(d);
-            }
+            bodies.particles.track_displacement(slot);
         }
         Ok(())
     }
@@ -194,22 +228,24 @@ impl Simulation {
         let mut particles = Vec::new();
         let mut kinetic_energy = 0.0;
         if let Some(b) = &self.bodies {
-            particles.reserve(b.len());
-            for i in 0..b.len() {
-                let s = b.state(i);
+            let store = &b.particles;
+            particles.reserve(store.len());
+            for i in 0..store.len() {
+                let s = store.state(i);
+                let f = self.fluid.as_ref().map(|_| store.fluid_force(i));
                 particles.push(ParticleFrame {
-                    id: i,
+                    id: store.props(i).id,
                     x: s.x,
                     y: s.y,
                     vx: s.vx,
                     vy: s.vy,
                     angle: s.angle,
                     omega: s.omega,
-                    fx: self.fluid.as_ref().map(|_| b.fluid_force(i)[0]),
-                    fy: self.fluid.as_ref().map(|_| b.fluid_force(i)[1]),
+                    fx: f.map(|f| f[0]),
+                    fy: f.map(|f| f[1]),
                 });
             }
-            kinetic_energy += b.kinetic_energy();
+            kinetic_energy += store.kinetic_energy();
         }
         let fluid = self.fluid.as_ref();
         if let Some(f) = fluid {
@@ -227,25 +263,25 @@ impl Simulation {
         }
     }
 
-    /// Sieving outcome (issue 4): the porous body's upstream face is the smallest
-    /// x_anchor − radius over the trapping particles.
+    /// Sieving outcome: the porous body's upstream face is the smallest
+    /// x_anchor − radius over the trapping particles in the run.
     pub fn retention(&self) -> Option<Retention> {
         let (fluid, bodies) = (self.fluid.as_ref()?, self.bodies.as_ref()?);
-        let filter_x = self
-            .scene
-            .particles
+        let store = &bodies.particles;
+        let filter_x = store
+            .all_props()
             .iter()
-            .filter_map(|p| p.anchor.map(|a| a[0] - p.radius()))
+            .filter_map(|p| p.anchor().map(|a| a[0] - p.radius))
             .fold(f64::INFINITY, f64::min);
         if !filter_x.is_finite() {
             return None;
         }
         let mut moving_total = 0;
         let mut moving_downstream = 0;
-        for (i, p) in self.scene.particles.iter().enumerate() {
+        for (p, x) in store.all_props().iter().zip(store.positions()) {
             if p.kind == Kind::Moving {
                 moving_total += 1;
-                if bodies.state(i).x > filter_x {
+                if x[0] > filter_x {
                     moving_downstream += 1;
                 }
             }
@@ -269,19 +305,27 @@ impl Simulation {
         })
     }
 
+    /// Every particle that was ever in the run, by id.
     pub fn particle_info(&self) -> Vec<ParticleInfo> {
-        self.scene
-            .particles
+        let Some(b) = &self.bodies else {
+            return Vec::new();
+        };
+        b.particles
+            .records()
             .iter()
-            .enumerate()
-            .map(|(id, p)| ParticleInfo {
-                id,
-                kind: p.kind.name(),
-                diameter: p.diameter,
-                density: p.density,
-                mass: p.mass(),
-                anchor: p.anchor,
-                max_displacement: (p.kind == Kind::Trapping).then(|| self.max_displacement[id]),
+            .map(|r| {
+                let p = &r.props;
+                ParticleInfo {
+                    id: p.id,
+                    kind: p.kind.name(),
+                    diameter: p.diameter,
+                    density: p.density,
+                    mass: p.mass,
+                    anchor: p.anchor(),
+                    max_displacement: (p.kind == Kind::Trapping).then_some(r.max_displacement),
+                    appeared: r.appeared,
+                    left: r.left,
+                }
             })
             .collect()
     }
@@ -294,7 +338,7 @@ impl Simulation {
             // The initial state passed validation: record it, then judge it, so even a run
             // stopped at t = 0 (an absurd initial speed) leaves the frame it started from.
             let f = self.frame();
-            sink.frame(self, &f);
+            sink.frame(&self.view(), &f);
             self.next_frame = 1;
             self.check()?;
         }
@@ -305,7 +349,7 @@ impl Simulation {
             self.step()?;
             if self.t >= self.frame_time(self.next_frame) {
                 let f = self.frame();
-                sink.frame(self, &f);
+                sink.frame(&self.view(), &f);
                 self.next_frame += 1;
             }
         }

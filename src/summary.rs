@@ -1,5 +1,5 @@
 //! The summary JSON (`--summary FILE`): what was run, and one frame per output interval.
-//! Field names are a contract with users' scripts (issue 2, §4); add, never rename.
+//! Field names are a contract with users' scripts: add, never rename.
 
 use serde::Serialize;
 
@@ -15,8 +15,14 @@ pub struct ParticleInfo {
     /// Largest distance from the anchor over the run [m] (trapping only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_displacement: Option<f64>,
+    /// When it entered the run [s] (0 for the case file's particles).
+    pub appeared: f64,
+    /// When it was removed [s]; absent while it is still in the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left: Option<f64>,
 }
 
+/// One particle in one frame: only the particles in the run at that time appear.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ParticleFrame {
     pub id: usize,
@@ -71,6 +77,7 @@ pub struct Summary {
     pub end_time: f64,
     pub steps: u64,
     pub wall_seconds: f64,
+    /// Every particle that was ever in the run, by id.
     pub particles: Vec<ParticleInfo>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub retention: Option<Retention>,

@@ -1,4 +1,5 @@
-//! Case files: TOML text → (with `--set` overrides) → [`CaseFile`] → validated [`Scene`].
+//! Case files: TOML text → (with `--set` overrides) → [`CaseFile`] → validated
+//! [`Scene`] (`crate::scene`, what the solvers read).
 //!
 //! Every failure is a [`CaseError`] naming the file, the dotted key or the line, and what
 //! would be valid. Nothing here panics on any input (property-tested in tests/bad_input.rs).
@@ -6,8 +7,10 @@
 mod resolve;
 pub mod schema;
 
-pub use resolve::{Particle, Scene, Spring, DEFAULT_MAX_DT};
-pub use schema::*;
+pub use resolve::{DEFAULT_CFL, DEFAULT_MAX_DT, DEFAULT_PRESSURE_TOLERANCE, MAX_DEM_SUBSTEPS};
+pub use schema::CaseFile;
+
+use crate::scene::Scene;
 
 use std::fmt;
 use std::path::Path;

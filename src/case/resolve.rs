@@ -1,60 +1,12 @@
 //! From the case file to a validated scene: per-particle values resolved against the
 //! `[trapping]` / `[moving]` defaults, every number checked, geometry checked.
 
-use super::schema::*;
+use super::schema::{self, CaseFile, FluidSpec, KindDefaults, ParticleSpec};
 use super::CaseError;
-
-/// A fully resolved, validated scene. Everything here is SI, per unit depth.
-#[derive(Debug, Clone)]
-pub struct Scene {
-    pub title: String,
-    pub size: [f64; 2],
-    pub gravity: [f64; 2],
-    pub end_time: f64,
-    pub output_interval: f64,
-    pub max_dt: f64,
-    pub particles: Vec<Particle>,
-    pub contact: ContactSpec,
-    pub fluid: Option<FluidSpec>,
-    pub solver: SolverSpec,
-}
-
-/// Eq. 7 parameters of one trapping particle.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Spring {
-    /// k [N/m per unit depth]
-    pub stiffness: f64,
-    /// c [N s/m per unit depth]
-    pub damping: f64,
-    /// r_0 [m]
-    pub rest_length: f64,
-}
-
-#[derive(Debug, Clone)]
-pub struct Particle {
-    pub kind: Kind,
-    pub diameter: f64,
-    pub density: f64,
-    pub center: [f64; 2],
-    pub velocity: [f64; 2],
-    /// Fixed anchor (trapping particles only).
-    pub anchor: Option<[f64; 2]>,
-    pub spring: Option<Spring>,
-}
-
-impl Particle {
-    pub fn radius(&self) -> f64 {
-        0.5 * self.diameter
-    }
-    /// Mass per unit depth, m = σ π d²/4 [kg/m].
-    pub fn mass(&self) -> f64 {
-        self.density * std::f64::consts::PI * self.diameter * self.diameter / 4.0
-    }
-    /// Moment of inertia per unit depth of a solid disk, I = m d²/8 [kg m].
-    pub fn inertia(&self) -> f64 {
-        self.mass() * self.diameter * self.diameter / 8.0
-    }
-}
+use crate::scene::{
+    ContactModel, ContactParams, DemParams, FluidParams, Kind, Particle, Phase, RapierParams,
+    Rect, Scene, Spring, SpringIntegrator, Tether, Walls,
+};
 
 /// Largest number of output frames a case may ask for (they are all held for the summary).
 pub const MAX_FRAMES: f64 = 1.0e6;
@@ -191,15 +143,32 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         particles.push(resolve_particle(i, p, file)?);
     }
     check_geometry(size, &particles)?;
-    if file.solver.spring == SpringIntegrator::Exact {
+    if file.solver.spring == schema::SpringIntegrator::Exact {
         check_rk4_substeps(&particles, max_dt)?;
     }
 
-    if let Some(fluid) = &file.fluid {
-        check_fluid(fluid, size)?;
-    }
-
-    let scene = Scene {
+    let fluid = match &file.fluid {
+        Some(f) => Some(resolve_fluid(f, size)?),
+        None => None,
+    };
+    let c = &file.contact;
+    let model = match c.model {
+        schema::ContactModel::Rapier => ContactModel::Rapier(RapierParams {
+            spring: match file.solver.spring {
+                schema::SpringIntegrator::Exact => SpringIntegrator::Exact,
+                schema::SpringIntegrator::RapierJoint => SpringIntegrator::RapierJoint,
+            },
+            substeps: file.solver.rapier_substeps,
+            contact_frequency: file
+                .solver
+                .rapier_contact_frequency
+                .unwrap_or_else(crate::contact::rapier::default_contact_frequency),
+        }),
+        schema::ContactModel::Dem => {
+            ContactModel::Dem(resolve_dem(c, size, gravity, max_dt, &particles)?)
+        }
+    };
+    Ok(Scene {
         title: file.title.clone().unwrap_or_default(),
         size,
         gravity,
@@ -207,26 +176,87 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         output_interval,
         max_dt,
         particles,
-        contact: file.contact.clone(),
-        fluid: file.fluid.clone(),
-        solver: file.solver.clone(),
-    };
-    if scene.contact.model == ContactModel::Dem {
-        check_dem(&scene)?;
-    }
-    Ok(scene)
+        contact: ContactParams {
+            restitution: c.restitution,
+            friction: c.friction,
+            model,
+        },
+        fluid,
+    })
 }
 
 /// Most DEM sub-steps allowed per time step (`time.max_dt`).
 pub const MAX_DEM_SUBSTEPS: f64 = 1.0e6;
 
-/// The DEM's stiffness and sub-step must be finite, and the sub-steps per step bounded.
-fn check_dem(scene: &Scene) -> Result<(), CaseError> {
-    if scene.particles.is_empty() {
-        return Ok(());
+/// The reference impact speed V of the DEM's default-stiffness rule (`contact::dem`,
+/// "Default stiffness"): `contact.impact_speed`, or the largest of free fall across the
+/// box along g, the initial speeds and the trapping springs' release speeds (≥ 0.1 m/s).
+fn dem_reference_speed(
+    c: &schema::ContactSpec,
+    size: [f64; 2],
+    g: [f64; 2],
+    particles: &[Particle],
+) -> f64 {
+    if let Some(v) = c.impact_speed {
+        return v;
     }
-    let p = crate::dem::DemParams::from_scene(scene);
-    let key = if scene.contact.stiffness.is_some() {
+    let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
+    let mut v: f64 = 0.1;
+    if gn > 0.0 {
+        let fall = (g[0].abs() * size[0] + g[1].abs() * size[1]) / gn;
+        v = v.max((2.0 * gn * fall).sqrt());
+    }
+    for p in particles {
+        v = v.max((p.velocity[0].powi(2) + p.velocity[1].powi(2)).sqrt());
+        if let Some(t) = p.tether {
+            let (a, s) = (t.anchor, t.spring);
+            let r = ((p.center[0] - a[0]).powi(2) + (p.center[1] - a[1]).powi(2)).sqrt();
+            v = v.max((s.stiffness / p.mass()).sqrt() * (r - s.rest_length).abs());
+        }
+    }
+    v
+}
+
+/// The DEM's parameters: k_n = max_i m_i (V/(ε d_i))² or `contact.stiffness`, and the
+/// sub-step of the lightest pair; both must be finite and the sub-steps per step bounded.
+fn resolve_dem(
+    c: &schema::ContactSpec,
+    size: [f64; 2],
+    gravity: [f64; 2],
+    max_dt: f64,
+    particles: &[Particle],
+) -> Result<DemParams, CaseError> {
+    use crate::contact::dem::{sub_step, zeta_from_restitution};
+    let kn = match c.stiffness {
+        Some(k) => k,
+        None => {
+            let v = dem_reference_speed(c, size, gravity, particles);
+            let eps = c.max_overlap;
+            particles
+                .iter()
+                .map(|p| p.mass() * (v / (eps * p.diameter)).powi(2))
+                .fold(0.0, f64::max)
+        }
+    };
+    let zeta = zeta_from_restitution(c.restitution);
+    let m_min = particles
+        .iter()
+        .map(|p| p.mass())
+        .fold(f64::INFINITY, f64::min);
+    let p = DemParams {
+        kn,
+        kt: c.stiffness_ratio * kn,
+        restitution: c.restitution,
+        zeta,
+        friction: c.friction,
+        no_tension: c.no_tension,
+        steps_per_contact: c.steps_per_contact,
+        h_max: sub_step(kn, zeta, m_min, c.steps_per_contact),
+    };
+    if particles.is_empty() {
+        return Ok(p);
+    }
+    let key = if c.stiffness.is_some() {
         "contact.stiffness"
     } else {
         "contact.impact_speed"
@@ -240,17 +270,19 @@ fn check_dem(scene: &Scene) -> Result<(), CaseError> {
             ),
         ));
     }
-    let n = scene.max_dt / p.h_max;
+    let n = max_dt / p.h_max;
     if n > MAX_DEM_SUBSTEPS {
         return Err(CaseError::invalid(
             key,
             format!(
-                "gives k_n = {:.3e} N/m and a DEM sub-step of {:.3e} s: {n:.3e} sub-steps per time step of {} s,                  more than {MAX_DEM_SUBSTEPS:.0e}; give a smaller contact.stiffness (or impact_speed),                  fewer contact.steps_per_contact, or a smaller time.max_dt",
-                p.kn, p.h_max, scene.max_dt
+                "gives k_n = {:.3e} N/m and a DEM sub-step of {:.3e} s: {n:.3e} sub-steps per time step of {} s, \
+                 more than {MAX_DEM_SUBSTEPS:.0e}; give a smaller contact.stiffness (or impact_speed), \
+                 fewer contact.steps_per_contact, or a smaller time.max_dt",
+                p.kn, p.h_max, max_dt
             ),
         ));
     }
-    Ok(())
+    Ok(p)
 }
 
 fn check_defaults(table: &str, d: &KindDefaults) -> Result<(), CaseError> {
@@ -285,8 +317,8 @@ fn check_defaults(table: &str, d: &KindDefaults) -> Result<(), CaseError> {
 fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Particle, CaseError> {
     let key = |k: &str| format!("particles[{i}].{k}");
     let defaults = match p.kind {
-        Kind::Trapping => &file.trapping,
-        Kind::Moving => &file.moving,
+        schema::Kind::Trapping => &file.trapping,
+        schema::Kind::Moving => &file.moving,
     };
     let table = p.kind.name();
     let required = |own: Option<f64>, def: Option<f64>, name: &str| -> Result<f64, CaseError> {
@@ -313,8 +345,8 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
     let mut center = finite2(&key("center"), p.center)?;
     let velocity = finite2(&key("velocity"), p.velocity.unwrap_or([0.0, 0.0]))?;
 
-    let (anchor, spring) = match p.kind {
-        Kind::Moving => {
+    let tether = match p.kind {
+        schema::Kind::Moving => {
             for (name, given) in [
                 ("anchor", p.anchor.is_some()),
                 ("stiffness", p.stiffness.is_some()),
@@ -331,9 +363,9 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
                     ));
                 }
             }
-            (None, None)
+            None
         }
-        Kind::Trapping => {
+        schema::Kind::Trapping => {
             let anchor = finite2(&key("anchor"), p.anchor.unwrap_or(center))?;
             let stiffness = required(p.stiffness, defaults.stiffness, "stiffness")?;
             if p.damping.is_some() && p.damping_ratio.is_some() {
@@ -375,33 +407,37 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
                     center = [anchor[0] + r * gx / gmag, anchor[1] + r * gy / gmag];
                 }
             }
-            (
-                Some(anchor),
-                Some(Spring {
+            Some(Tether {
+                anchor,
+                spring: Spring {
                     stiffness,
                     damping,
                     rest_length,
-                }),
-            )
+                },
+            })
         }
     };
     Ok(Particle {
-        kind: p.kind,
+        kind: match p.kind {
+            schema::Kind::Trapping => Kind::Trapping,
+            schema::Kind::Moving => Kind::Moving,
+        },
         diameter,
         density,
         center,
         velocity,
-        anchor,
-        spring,
+        tether,
     })
 }
 
 /// A particle so light or a spring so stiff that one step of `max_dt` would need more RK4
 /// substeps than the integrator takes: say so now rather than go unstable later.
 fn check_rk4_substeps(particles: &[Particle], max_dt: f64) -> Result<(), CaseError> {
-    use crate::bodies::spring::{rk4_substeps_needed, MAX_RK4_SUBSTEPS};
+    use crate::particles::spring::{rk4_substeps_needed, MAX_RK4_SUBSTEPS};
     for (i, p) in particles.iter().enumerate() {
-        let Some(s) = &p.spring else { continue };
+        let Some(Tether { spring: s, .. }) = &p.tether else {
+            continue;
+        };
         let needed = rk4_substeps_needed(s, p.mass(), max_dt);
         if !(needed <= MAX_RK4_SUBSTEPS as f64) {
             let dt_max = max_dt * MAX_RK4_SUBSTEPS as f64 / needed;
@@ -438,7 +474,7 @@ fn check_geometry(size: [f64; 2], particles: &[Particle]) -> Result<(), CaseErro
                 ),
             ));
         }
-        if let Some([ax, ay]) = p.anchor {
+        if let Some([ax, ay]) = p.anchor() {
             if !(0.0..=size[0]).contains(&ax) || !(0.0..=size[1]).contains(&ay) {
                 return Err(CaseError::invalid(
                     &format!("particles[{i}].anchor"),
@@ -469,7 +505,13 @@ fn check_geometry(size: [f64; 2], particles: &[Particle]) -> Result<(), CaseErro
     Ok(())
 }
 
-fn check_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<(), CaseError> {
+/// Default CFL number (docs/performance.md: the cheapest setting meeting the dam-break
+/// accuracy targets).
+pub const DEFAULT_CFL: f64 = 0.5;
+/// Default relative tolerance of the pressure solve (docs/performance.md).
+pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 3e-8;
+
+fn resolve_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<FluidParams, CaseError> {
     let [nx, ny] = f.cells;
     if !(4..=8192).contains(&nx) || !(4..=8192).contains(&ny) {
         return Err(CaseError::invalid(
@@ -509,6 +551,7 @@ fn check_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<(), CaseError> {
             ));
         }
     }
+    let mut liquid_boxes = Vec::with_capacity(f.liquid_boxes.len());
     for (i, b) in f.liquid_boxes.iter().enumerate() {
         let key = format!("fluid.liquid_boxes[{i}]");
         finite2(&format!("{key}.min"), b.min)?;
@@ -522,6 +565,25 @@ fn check_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<(), CaseError> {
                 ),
             ));
         }
+        liquid_boxes.push(Rect {
+            min: b.min,
+            max: b.max,
+        });
     }
-    Ok(())
+    let phase = |p: &schema::PhaseSpec| Phase {
+        density: p.density,
+        viscosity: p.viscosity,
+    };
+    Ok(FluidParams {
+        cells: f.cells,
+        walls: match f.walls {
+            schema::Walls::FreeSlip => Walls::FreeSlip,
+            schema::Walls::NoSlip => Walls::NoSlip,
+        },
+        cfl: f.cfl.unwrap_or(DEFAULT_CFL),
+        liquid: phase(&f.liquid),
+        gas: phase(&f.gas),
+        liquid_boxes,
+        pressure_tolerance: f.pressure_tolerance.unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
+    })
 }

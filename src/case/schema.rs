@@ -1,6 +1,6 @@
 //! The case file as written by the user: every key, its type, and nothing else
 //! (`deny_unknown_fields` everywhere). Meaning, units and defaults: docs/case-format.md.
-//! Resolution into a validated [`crate::case::Scene`] happens in `resolve.rs`.
+//! Resolution into a validated [`crate::scene::Scene`] happens in `resolve.rs`.
 
 use serde::{Deserialize, Serialize};
 
@@ -117,7 +117,7 @@ pub struct ContactSpec {
     #[serde(default)]
     pub model: ContactModel,
     /// DEM normal stiffness k_n [N/m per unit depth]; default derived from the particles
-    /// (`crate::dem::DemParams::from_scene`: the overlap under an impact at `impact_speed`
+    /// (`case::resolve::resolve_dem`: the overlap under an impact at `impact_speed`
     /// stays below `max_overlap` diameters).
     #[serde(default)]
     pub stiffness: Option<f64>,

@@ -8,28 +8,21 @@
 //!   4. projection ∇·((1/ρ)∇p) = ∇·u*/Δt and u = u* − Δt ∇p/ρ (pressure.rs), Eq. 1
 
 pub mod advect;
+mod diagnostics;
 pub mod grid;
+mod init;
 pub mod pressure;
 pub mod viscous;
 pub mod vof;
 
-use crate::case::{FluidSpec, Walls};
+use crate::scene::FluidParams;
 pub use grid::Grid;
-
-/// Default CFL number (docs/performance.md: the cheapest setting meeting the dam-break
-/// accuracy targets).
-pub const DEFAULT_CFL: f64 = 0.5;
-/// Default relative tolerance of the pressure solve.
-pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 3e-8;
 
 #[derive(Clone)]
 pub struct Fluid {
     grid: Grid,
     pub rho_liquid: f64,
     pub rho_gas: f64,
-    pub mu_liquid: f64,
-    pub mu_gas: f64,
-    pub walls: Walls,
     pub cfl: f64,
     gravity: [f64; 2],
     phi: Vec<f64>,
@@ -58,87 +51,22 @@ pub struct Fluid {
     pub phase_seconds: [f64; 4],
 }
 
-/// Area of the union of `boxes` inside the rectangle [x0, x1] × [y0, y1] (exact:
-/// strips between the boxes' x-edges, union of y-intervals in each strip).
-fn union_area_in(
-    boxes: &[([f64; 2], [f64; 2])],
-    x0: f64,
-    x1: f64,
-    y0: f64,
-    y1: f64,
-    xs: &mut Vec<f64>,
-    ys: &mut Vec<(f64, f64)>,
-) -> f64 {
-    xs.clear();
-    xs.push(x0);
-    xs.push(x1);
-    for (lo, hi) in boxes {
-        for x in [lo[0], hi[0]] {
-            if x > x0 && x < x1 {
-                xs.push(x);
-            }
-        }
-    }
-    xs.sort_by(f64::total_cmp);
-    let mut area = 0.0;
-    for w in xs.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        if b <= a {
-            continue;
-        }
-        let mid = 0.5 * (a + b);
-        ys.clear();
-        for (lo, hi) in boxes {
-            if lo[0] <= mid && mid <= hi[0] {
-                let (c, d) = (lo[1].max(y0), hi[1].min(y1));
-                if d > c {
-                    ys.push((c, d));
-                }
-            }
-        }
-        ys.sort_by(|p, q| p.0.total_cmp(&q.0));
-        let (mut len, mut end) = (0.0, f64::NEG_INFINITY);
-        for &(c, d) in ys.iter() {
-            let c = c.max(end);
-            if d > c {
-                len += d - c;
-                end = d;
-            }
-        }
-        area += (b - a) * len;
-    }
-    area
-}
-
 impl Fluid {
-    pub fn new(spec: &FluidSpec, size: [f64; 2], gravity: [f64; 2]) -> Self {
+    pub fn new(spec: &FluidParams, size: [f64; 2], gravity: [f64; 2]) -> Self {
         let [nx, ny] = spec.cells;
         let grid = Grid {
             nx,
             ny,
             h: size[0] / nx as f64,
         };
-        let mut phi = vec![0.0; grid.cells()];
-        let boxes: Vec<_> = spec.liquid_boxes.iter().map(|b| (b.min, b.max)).collect();
-        let (mut xs, mut ys) = (Vec::new(), Vec::new());
-        let h = grid.h;
-        for j in 0..ny {
-            for i in 0..nx {
-                let (x0, y0) = (i as f64 * h, j as f64 * h);
-                let a = union_area_in(&boxes, x0, x0 + h, y0, y0 + h, &mut xs, &mut ys);
-                phi[grid.c(i, j)] = (a / (h * h)).clamp(0.0, 1.0);
-            }
-        }
+        let phi = init::liquid_fraction(&grid, &spec.liquid_boxes);
         let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0)
-            .then(|| viscous::Viscous::new(&grid));
+            .then(|| viscous::Viscous::new(&grid, spec.walls, spec.liquid, spec.gas));
         let mut fluid = Fluid {
             grid,
             rho_liquid: spec.liquid.density,
             rho_gas: spec.gas.density,
-            mu_liquid: spec.liquid.viscosity,
-            mu_gas: spec.gas.viscosity,
-            walls: spec.walls,
-            cfl: spec.cfl.unwrap_or(DEFAULT_CFL),
+            cfl: spec.cfl,
             gravity,
             phi,
             u: vec![0.0; grid.u_faces()],
@@ -156,12 +84,7 @@ impl Fluid {
             vof: vof::Vof::new(&grid),
             momentum: advect::Momentum::new(&grid),
             viscous,
-            pressure: pressure::Pressure::new(
-                nx,
-                ny,
-                spec.pressure_tolerance
-                    .unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
-            ),
+            pressure: pressure::Pressure::new(nx, ny, spec.pressure_tolerance),
             initial_volume: 0.0,
             phase_seconds: [0.0; 4],
         };
@@ -258,86 +181,6 @@ impl Fluid {
         self.viscous.as_ref().map(|v| v.increments())
     }
 
-    /// Kinetic energy of the fluid, ½ Σ ρ_f (1 − α_f) u_f² h² over all faces [J per unit depth].
-    pub fn kinetic_energy(&self) -> f64 {
-        let g = &self.grid;
-        // The fluid part of a face's control volume: the solids' share is the bodies' own
-        // kinetic energy, counted by them (Frame adds both).
-        let fluid_mass = |a: usize, b: usize| {
-            let r = 0.5 * (self.rho[a] + self.rho[b]);
-            if self.has_solids {
-                r * (1.0 - 0.5 * (self.solid[a] + self.solid[b]))
-            } else {
-                r
-            }
-        };
-        let mut e = 0.0;
-        for j in 0..g.ny {
-            for i in 1..g.nx {
-                e += fluid_mass(g.c(i - 1, j), g.c(i, j)) * self.u[g.u(i, j)].powi(2);
-            }
-        }
-        for j in 1..g.ny {
-            for i in 0..g.nx {
-                e += fluid_mass(g.c(i, j - 1), g.c(i, j)) * self.v[g.v(i, j)].powi(2);
-            }
-        }
-        0.5 * e * g.cell_area()
-    }
-
-    /// Largest speed at a cell centre, gas included [m/s].
-    pub fn max_speed(&self) -> f64 {
-        self.max_cell_speed(|_| true)
-    }
-
-    /// Largest speed at the centre of a liquid cell (φ > ½) [m/s]: the liquid's own motion,
-    /// without the gas beside it (docs/validation.md, stress: why the two differ).
-    pub fn max_liquid_speed(&self) -> f64 {
-        self.max_cell_speed(|phi| phi > 0.5)
-    }
-
-    /// Largest cell-centre speed over the cells whose liquid fraction passes `counted`.
-    fn max_cell_speed(&self, counted: impl Fn(f64) -> bool) -> f64 {
-        self.fastest_cell(counted).0
-    }
-
-    /// The fastest cell among those whose liquid fraction passes `counted`: its cell-centre
-    /// speed [m/s] and (i, j) (the first one found on a tie; (0, 0) with speed 0 if none).
-    pub fn fastest_cell(&self, counted: impl Fn(f64) -> bool) -> (f64, [usize; 2]) {
-        let g = self.grid;
-        let (mut m, mut at) = (0.0f64, [0, 0]);
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                if counted(self.phi[g.c(i, j)]) {
-                    let [a, b] = self.cell_velocity(i, j);
-                    let s2 = a * a + b * b;
-                    if s2 > m {
-                        (m, at) = (s2, [i, j]);
-                    }
-                }
-            }
-        }
-        (m.sqrt(), at)
-    }
-
-    /// Surge front: centre x of the right-most bottom-row cell with φ > ½ [m].
-    pub fn front_x(&self) -> f64 {
-        let g = &self.grid;
-        (0..g.nx)
-            .rev()
-            .find(|&i| self.phi[g.c(i, 0)] > 0.5)
-            .map_or(0.0, |i| (i as f64 + 0.5) * g.h)
-    }
-
-    /// Smallest and largest φ (boundedness check).
-    pub fn phi_range(&self) -> (f64, f64) {
-        self.phi
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
-                (a.min(f), b.max(f))
-            })
-    }
-
     /// The largest stable step: advective CFL combined with gravity (Kang, Fedkiw & Liu
     /// 2000), and the explicit viscous limit when μ > 0.
     pub fn stable_dt(&self) -> f64 {
@@ -353,7 +196,7 @@ impl Fluid {
             f64::INFINITY
         };
         if let Some(v) = &self.viscous {
-            dt = dt.min(v.stable_dt(self));
+            dt = dt.min(v.stable_dt(h));
         }
         dt
     }
@@ -385,9 +228,8 @@ impl Fluid {
         ); // 2.
         let t2 = std::time::Instant::now();
         self.add_gravity(dt); // 3.
-        if let Some(mut visc) = self.viscous.take() {
-            visc.apply(self, dt);
-            self.viscous = Some(visc);
+        if let Some(visc) = &mut self.viscous {
+            visc.apply(&g, &mut self.u, &mut self.v, &self.phi, &self.rho, dt);
         }
         let t3 = std::time::Instant::now();
         for (acc, (a, b)) in self
@@ -475,66 +317,5 @@ impl Fluid {
             }
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
-    }
-
-    /// Largest |∇·u| h (a face-velocity scale) after the projection [m/s].
-    pub fn max_divergence(&self) -> f64 {
-        let g = &self.grid;
-        let mut m: f64 = 0.0;
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let div = self.u[g.u(i + 1, j)] - self.u[g.u(i, j)] + self.v[g.v(i, j + 1)]
-                    - self.v[g.v(i, j)];
-                m = m.max(div.abs());
-            }
-        }
-        m
-    }
-}
-
-impl Fluid {
-    /// A diagnosis when the flow went unstable: the first non-finite value, or a speed
-    /// beyond `speed_limit`, naming the quantity and the face or cell.
-    pub fn diagnose(&self, speed_limit: f64) -> Option<String> {
-        // Fast path, every step: one branch-free pass (a NaN fails `<=`, and a non-finite
-        // φ or p makes its sum non-finite); the scan that names the place runs only when
-        // something is wrong.
-        #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a <= b)` is true for NaN, `a > b` is not
-        let too_fast = |w: &[f64]| {
-            w.iter()
-                .fold(false, |bad, x| bad | !(x.abs() <= speed_limit))
-        };
-        let sum: f64 = self.phi.iter().zip(&self.p).map(|(f, p)| f + p).sum();
-        if !too_fast(&self.u) && !too_fast(&self.v) && sum.is_finite() {
-            return None;
-        }
-        let g = &self.grid;
-        for j in 0..g.ny {
-            for i in 0..=g.nx {
-                let u = self.u[g.u(i, j)];
-                if !u.is_finite() || u.abs() > speed_limit {
-                    return Some(format!("fluid velocity u = {u:e} m/s on the x-face ({i}, {j}) at x = {:.4} m, y = {:.4} m", i as f64 * g.h, (j as f64 + 0.5) * g.h));
-                }
-            }
-        }
-        for j in 0..=g.ny {
-            for i in 0..g.nx {
-                let v = self.v[g.v(i, j)];
-                if !v.is_finite() || v.abs() > speed_limit {
-                    return Some(format!("fluid velocity v = {v:e} m/s on the y-face ({i}, {j}) at x = {:.4} m, y = {:.4} m", (i as f64 + 0.5) * g.h, j as f64 * g.h));
-                }
-            }
-        }
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let (f, p) = (self.phi[g.c(i, j)], self.p[g.c(i, j)]);
-                if !f.is_finite() || !p.is_finite() {
-                    return Some(format!(
-                        "non-finite liquid fraction {f} or pressure {p} in cell ({i}, {j})"
-                    ));
-                }
-            }
-        }
-        None
     }
 }

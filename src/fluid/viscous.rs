@@ -6,19 +6,29 @@
 //! −u across the wall (u = 0 on it).
 
 use super::grid::Grid;
-use super::Fluid;
-use crate::case::Walls;
+use crate::scene::{Phase, Walls};
 
 #[derive(Clone)]
 pub struct Viscous {
+    walls: Walls,
+    /// μ of each phase [Pa s].
+    mu_liquid: f64,
+    mu_gas: f64,
+    /// The larger kinematic viscosity of the two phases [m²/s].
+    nu_max: f64,
+    /// μ of every cell, from φ.
     mu: Vec<f64>,
     du: Vec<f64>,
     dv: Vec<f64>,
 }
 
 impl Viscous {
-    pub fn new(g: &Grid) -> Self {
+    pub fn new(g: &Grid, walls: Walls, liquid: Phase, gas: Phase) -> Self {
         Viscous {
+            walls,
+            mu_liquid: liquid.viscosity,
+            mu_gas: gas.viscosity,
+            nu_max: (liquid.viscosity / liquid.density).max(gas.viscosity / gas.density),
             mu: vec![0.0; g.cells()],
             du: vec![0.0; g.u_faces()],
             dv: vec![0.0; g.v_faces()],
@@ -27,21 +37,21 @@ impl Viscous {
 
     /// Explicit diffusion limit Δt ≤ h²/(8 ν_max); ν of a mixture cell never exceeds the
     /// larger of the phases' (mediant inequality).
-    pub fn stable_dt(&self, f: &Fluid) -> f64 {
-        let nu = (f.mu_liquid / f.rho_liquid).max(f.mu_gas / f.rho_gas);
-        if nu > 0.0 {
-            f.grid.h * f.grid.h / (8.0 * nu)
+    pub fn stable_dt(&self, h: f64) -> f64 {
+        if self.nu_max > 0.0 {
+            h * h / (8.0 * self.nu_max)
         } else {
             f64::INFINITY
         }
     }
 
-    /// Shear stress τ_xy at corner (i, j) (x = i h, y = j h).
-    fn shear(&self, f: &Fluid, i: usize, j: usize) -> f64 {
-        let g = &f.grid;
+}
+
+/// Shear stress τ_xy at corner (i, j) (x = i h, y = j h), from μ of the cells around it.
+fn shear(walls: Walls, mu_cells: &[f64], g: &Grid, u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
         let (nx, ny, h) = (g.nx, g.ny, g.h);
         let on_wall = i == 0 || i == nx || j == 0 || j == ny;
-        if on_wall && f.walls == Walls::FreeSlip {
+        if on_wall && walls == Walls::FreeSlip {
             return 0.0;
         }
         if (i == 0 || i == nx) && (j == 0 || j == ny) {
@@ -56,66 +66,75 @@ impl Viscous {
             (i, j),
         ] {
             if a < nx && b < ny {
-                mu_sum += self.mu[g.c(a, b)];
+                mu_sum += mu_cells[g.c(a, b)];
                 n += 1.0;
             }
         }
         let mu = mu_sum / n;
         // ∂u/∂y between u(i, j−1) and u(i, j); ∂v/∂x between v(i−1, j) and v(i, j)
         let du_dy = if j == 0 {
-            2.0 * f.u[g.u(i, 0)] / h
+            2.0 * u[g.u(i, 0)] / h
         } else if j == ny {
-            -2.0 * f.u[g.u(i, ny - 1)] / h
+            -2.0 * u[g.u(i, ny - 1)] / h
         } else {
-            (f.u[g.u(i, j)] - f.u[g.u(i, j - 1)]) / h
+            (u[g.u(i, j)] - u[g.u(i, j - 1)]) / h
         };
         let dv_dx = if i == 0 {
-            2.0 * f.v[g.v(0, j)] / h
+            2.0 * v[g.v(0, j)] / h
         } else if i == nx {
-            -2.0 * f.v[g.v(nx - 1, j)] / h
+            -2.0 * v[g.v(nx - 1, j)] / h
         } else {
-            (f.v[g.v(i, j)] - f.v[g.v(i - 1, j)]) / h
+            (v[g.v(i, j)] - v[g.v(i - 1, j)]) / h
         };
         mu * (du_dy + dv_dx)
-    }
+}
 
+impl Viscous {
     /// Δt × viscous acceleration on every u- and v-face from the last step.
     pub fn increments(&self) -> (&[f64], &[f64]) {
         (&self.du, &self.dv)
     }
 
-    pub fn apply(&mut self, f: &mut Fluid, dt: f64) {
-        let g = f.grid;
+    /// u* += Δt (1/ρ) ∇·τ on every interior face, with μ and ρ of each cell from φ.
+    pub fn apply(
+        &mut self,
+        g: &Grid,
+        u: &mut [f64],
+        v: &mut [f64],
+        phi: &[f64],
+        rho: &[f64],
+        dt: f64,
+    ) {
         let (nx, ny, h) = (g.nx, g.ny, g.h);
-        for (m, &phi) in self.mu.iter_mut().zip(&f.phi) {
-            *m = f.mu_gas + (f.mu_liquid - f.mu_gas) * phi;
+        for (m, &phi) in self.mu.iter_mut().zip(phi) {
+            *m = self.mu_gas + (self.mu_liquid - self.mu_gas) * phi;
         }
+        let (uc, vc, mu, walls): (&[f64], &[f64], &[f64], _) = (u, v, &self.mu, self.walls);
         let txx = |c_i: usize, j: usize| {
-            2.0 * self.mu[g.c(c_i, j)] * (f.u[g.u(c_i + 1, j)] - f.u[g.u(c_i, j)]) / h
+            2.0 * mu[g.c(c_i, j)] * (uc[g.u(c_i + 1, j)] - uc[g.u(c_i, j)]) / h
         };
         let tyy = |i: usize, c_j: usize| {
-            2.0 * self.mu[g.c(i, c_j)] * (f.v[g.v(i, c_j + 1)] - f.v[g.v(i, c_j)]) / h
+            2.0 * mu[g.c(i, c_j)] * (vc[g.v(i, c_j + 1)] - vc[g.v(i, c_j)]) / h
         };
+        let tau = |i: usize, j: usize| shear(walls, mu, g, uc, vc, i, j);
         for j in 0..ny {
             for i in 1..nx {
-                let rho = 0.5 * (f.rho[g.c(i - 1, j)] + f.rho[g.c(i, j)]);
-                let div = (txx(i, j) - txx(i - 1, j)) / h
-                    + (self.shear(f, i, j + 1) - self.shear(f, i, j)) / h;
-                self.du[g.u(i, j)] = dt * div / rho;
+                let r = 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);
+                let div = (txx(i, j) - txx(i - 1, j)) / h + (tau(i, j + 1) - tau(i, j)) / h;
+                self.du[g.u(i, j)] = dt * div / r;
             }
         }
         for j in 1..ny {
             for i in 0..nx {
-                let rho = 0.5 * (f.rho[g.c(i, j - 1)] + f.rho[g.c(i, j)]);
-                let div = (self.shear(f, i + 1, j) - self.shear(f, i, j)) / h
-                    + (tyy(i, j) - tyy(i, j - 1)) / h;
-                self.dv[g.v(i, j)] = dt * div / rho;
+                let r = 0.5 * (rho[g.c(i, j - 1)] + rho[g.c(i, j)]);
+                let div = (tau(i + 1, j) - tau(i, j)) / h + (tyy(i, j) - tyy(i, j - 1)) / h;
+                self.dv[g.v(i, j)] = dt * div / r;
             }
         }
-        for (u, d) in f.u.iter_mut().zip(&self.du) {
+        for (u, d) in u.iter_mut().zip(&self.du) {
             *u += d;
         }
-        for (v, d) in f.v.iter_mut().zip(&self.dv) {
+        for (v, d) in v.iter_mut().zip(&self.dv) {
             *v += d;
         }
     }

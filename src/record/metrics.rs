@@ -4,7 +4,7 @@
 //! Fluid quantities are `Option`s, encoded as proto3 `optional` fields: absent (not 0) when
 //! the case has no fluid, so a plot shows no line rather than a false zero.
 
-use crate::sim::Simulation;
+use crate::output::View;
 use crate::summary::Frame;
 
 pub const TOPIC: &str = "/metrics";
@@ -54,17 +54,18 @@ pub struct ParticleMetrics {
 }
 
 /// The metrics of `frame`; `v0` is the first frame's liquid volume.
-pub fn metrics(sim: &Simulation, frame: &Frame, v0: Option<f64>) -> Metrics {
+pub fn metrics(view: &View, frame: &Frame, v0: Option<f64>) -> Metrics {
     let liquid_volume_error = match (frame.liquid_volume, v0) {
         (Some(v), Some(v0)) if v0 != 0.0 => Some((v - v0) / v0),
         _ => None,
     };
+    let store = view.particles;
     let particles = frame
         .particles
         .iter()
-        .zip(&sim.scene.particles)
+        .filter_map(|p| Some((p, store?.props(store?.slot_of(p.id)?))))
         .map(|(p, spec)| {
-            let d = spec.anchor.map(|[ax, ay]| [p.x - ax, p.y - ay]);
+            let d = spec.anchor().map(|[ax, ay]| [p.x - ax, p.y - ay]);
             ParticleMetrics {
                 id: p.id as u32,
                 kind: spec.kind.name().to_string(),

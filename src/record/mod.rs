@@ -20,8 +20,7 @@ pub mod grid;
 pub mod metrics;
 pub mod scene;
 
-use crate::case::LoadedCase;
-use crate::sim::{FrameSink, Simulation};
+use crate::output::{FrameSink, View};
 use crate::summary::Frame;
 use foxglove::messages::{Grid, SceneUpdate};
 use foxglove::{Channel, Context, McapWriteOptions, McapWriterHandle};
@@ -50,6 +49,15 @@ pub struct RecordOptions {
     pub live: Option<String>,
 }
 
+/// The case as the recording stores it (the `sieveflow.case` metadata record).
+#[derive(Debug, Clone)]
+pub struct CaseText {
+    /// The case file's path.
+    pub path: String,
+    /// The effective case (file + `--set` overrides) as TOML.
+    pub toml: String,
+}
+
 /// How the run ended, stored as the `sieveflow.run` metadata record.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -76,6 +84,9 @@ pub struct Recorder {
     path: PathBuf,
     /// Output frames recorded so far.
     pub frames: u64,
+    /// Particle ids of the last frame, and those that left since (reused buffers).
+    shown: Vec<usize>,
+    departed: Vec<usize>,
     /// Time spent in the recorder (encoding, compressing, writing, finishing).
     busy: Duration,
     /// The server and the host it was bound to.
@@ -89,13 +100,13 @@ pub fn sim_nanos(t: f64) -> u64 {
 }
 
 impl Recorder {
-    pub fn create(path: &Path, case: &LoadedCase) -> Result<Recorder, String> {
+    pub fn create(path: &Path, case: &CaseText) -> Result<Recorder, String> {
         Self::create_with(path, case, &RecordOptions::default())
     }
 
     pub fn create_with(
         path: &Path,
-        case: &LoadedCase,
+        case: &CaseText,
         options: &RecordOptions,
     ) -> Result<Recorder, String> {
         let started = Instant::now();
@@ -120,7 +131,7 @@ impl Recorder {
             .map_err(|e| format!("cannot create {}: {e}", tmp_path.display()))?;
         let mut meta = BTreeMap::new();
         meta.insert("case_path".to_string(), case.path.clone());
-        meta.insert("case_toml".to_string(), case.effective_toml.clone());
+        meta.insert("case_toml".to_string(), case.toml.clone());
         meta.insert(
             "sieveflow_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
@@ -142,6 +153,8 @@ impl Recorder {
             tmp_path,
             path: path.to_path_buf(),
             frames: 0,
+            shown: Vec::new(),
+            departed: Vec::new(),
             busy: Duration::ZERO,
             #[cfg(feature = "live")]
             server,
@@ -303,22 +316,32 @@ pub fn parse_addr(addr: &str) -> Result<(String, u16), String> {
 }
 
 impl FrameSink for Recorder {
-    fn frame(&mut self, sim: &Simulation, frame: &Frame) {
+    fn frame(&mut self, view: &View, frame: &Frame) {
         let started = Instant::now();
         let t = sim_nanos(frame.t);
+        // Ids increase in a frame (slot order), so a merge finds those that left.
+        self.departed.clear();
+        let mut now = frame.particles.iter().map(|p| p.id).peekable();
+        for &id in &self.shown {
+            while now.next_if(|&n| n < id).is_some() {}
+            if now.peek() != Some(&id) {
+                self.departed.push(id);
+            }
+        }
+        self.shown.clear();
+        self.shown.extend(frame.particles.iter().map(|p| p.id));
         self.scene
-            .log_with_time(&scene::scene_update(sim, frame), t);
+            .log_with_time(&scene::scene_update(view, frame, &self.departed), t);
         if self.first_liquid_volume.is_none() {
             self.first_liquid_volume = frame.liquid_volume;
         }
-        let v0 = sim
+        let v0 = view
             .fluid
-            .as_ref()
             .map(|f| f.initial_volume())
             .or(self.first_liquid_volume);
         self.metrics
-            .log_with_time(&metrics::metrics(sim, frame, v0), t);
-        if let Some(fluid) = &sim.fluid {
+            .log_with_time(&metrics::metrics(view, frame, v0), t);
+        if let Some(fluid) = view.fluid {
             let g = *fluid.grid();
             self.u.clear();
             self.v.clear();

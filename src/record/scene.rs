@@ -1,12 +1,13 @@
 //! The `/scene` channel: the box, each particle as a flat disk coloured by kind, and each
-//! trapping particle's anchor and spring. Entity ids are stable across frames.
+//! trapping particle's anchor and spring. Entity ids are stable across frames
+//! (`particle/<id>`, `spring/<id>`); a particle that left the run is deleted.
 
-use crate::case::Kind;
-use crate::sim::Simulation;
+use crate::output::View;
+use crate::scene::Kind;
 use crate::summary::Frame;
 use foxglove::messages::{
-    Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate,
-    Timestamp, Vector3,
+    Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
+    SceneEntityDeletion, SceneUpdate, Timestamp, Vector3,
 };
 
 pub const FRAME_ID: &str = "world";
@@ -65,8 +66,10 @@ fn line(kind: i32, points: Vec<Point3>, thickness: f64, c: Color) -> LinePrimiti
     }
 }
 
-pub fn scene_update(sim: &Simulation, frame: &Frame) -> SceneUpdate {
-    let [w, h] = sim.scene.size;
+/// The scene of `frame`; `departed` are the ids of the particles that left the run since
+/// the last frame (their entities are deleted).
+pub fn scene_update(view: &View, frame: &Frame, departed: &[usize]) -> SceneUpdate {
+    let [w, h] = view.scene.size;
     let mut entities = Vec::with_capacity(1 + 2 * frame.particles.len());
     let mut walls = entity("box".into(), frame.t);
     let corners = vec![point(0.0, 0.0), point(w, 0.0), point(w, h), point(0.0, h)];
@@ -74,7 +77,11 @@ pub fn scene_update(sim: &Simulation, frame: &Frame) -> SceneUpdate {
         .lines
         .push(line(1, corners, 2.0, color(0.0, 0.0, 0.0, 1.0)));
     entities.push(walls);
-    for (p, spec) in frame.particles.iter().zip(&sim.scene.particles) {
+    let store = view.particles;
+    for p in &frame.particles {
+        let Some(spec) = store.and_then(|s| Some(s.props(s.slot_of(p.id)?))) else {
+            continue;
+        };
         let mut e = entity(format!("particle/{}", p.id), frame.t);
         e.cylinders.push(CylinderPrimitive {
             pose: Some(pose(p.x, p.y, p.angle)),
@@ -97,7 +104,7 @@ pub fn scene_update(sim: &Simulation, frame: &Frame) -> SceneUpdate {
             color(0.1, 0.1, 0.1, 1.0),
         ));
         entities.push(e);
-        if let Some([ax, ay]) = spec.anchor {
+        if let Some([ax, ay]) = spec.anchor() {
             let mut a = entity(format!("spring/{}", p.id), frame.t);
             a.lines.push(line(
                 0,
@@ -119,8 +126,17 @@ pub fn scene_update(sim: &Simulation, frame: &Frame) -> SceneUpdate {
             entities.push(a);
         }
     }
+    let deletions = departed
+        .iter()
+        .flat_map(|id| [format!("particle/{id}"), format!("spring/{id}")])
+        .map(|id| SceneEntityDeletion {
+            timestamp: Some(timestamp(frame.t)),
+            r#type: 0, // MATCHING_ID
+            id,
+        })
+        .collect();
     SceneUpdate {
-        deletions: Vec::new(),
+        deletions,
         entities,
     }
 }

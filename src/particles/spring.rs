@@ -11,7 +11,7 @@
 //! first order (4.3e-4·r(0) at dt = 1e-4 s, docs/validation.md). Classical RK4 on the
 //! same ODE is fourth order and costs a few dozen flops per particle per step.
 
-use crate::case::Spring;
+use crate::scene::Spring;
 
 /// Acceleration of a trapping particle relative to its anchor (position `x`, velocity `v`),
 /// with a constant extra acceleration `a_ext` (gravity + fluid force / m).

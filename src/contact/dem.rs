@@ -44,8 +44,8 @@
 //! ```text
 //!   v += ½h F_c/m,  ω += ½h M_c/I
 //!   free flow over h: gravity + fluid force (held over the caller's step) + Eq. 7 spring
-//!                     (trapping particles: `bodies::spring::advance_trapping`, RK4, the
-//!                     same code as the rapier path), fluid torque
+//!                     and fluid torque: `particles::Props::free_motion`, the same code as
+//!                     the rapier path
 //!   F_c, M_c ← contacts at the new positions (ξ += v_t h)
 //!   v += ½h F_c/m,  ω += ½h M_c/I
 //! ```
@@ -61,29 +61,12 @@
 //! k_n = max_i m_i (V/(ε d_i))². V = `contact.impact_speed`, or else the largest of
 //! √(2|g|L) (free fall across the box along g), the initial speeds, and the release speed
 //! √(k/m)|r(0) − r_0| of each trapping spring (at least 0.1 m/s). Two equal disks
-//! meeting head-on, each at V, overlap by at most √2 ε d.
+//! meeting head-on, each at V, overlap by at most √2 ε d. The case sets these
+//! (`case::resolve`); [`sub_step`] gives h.
 
-use crate::bodies::{spring, BodyState};
-use crate::case::{Scene, Spring};
-
-/// Parameters of the contact law, resolved for one scene.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DemParams {
-    /// Normal stiffness k_n [N/m per unit depth].
-    pub kn: f64,
-    /// Tangential stiffness k_t [N/m per unit depth].
-    pub kt: f64,
-    /// Normal restitution e (sets ζ).
-    pub restitution: f64,
-    /// Damping ratio ζ = −ln e/√(π² + ln² e) of both dashpots.
-    pub zeta: f64,
-    /// Coulomb friction coefficient μ.
-    pub friction: f64,
-    /// Clip F_n at 0 (no attraction).
-    pub no_tension: bool,
-    /// Largest sub-step [s].
-    pub h_max: f64,
-}
+use super::{Contact, Engine, Partner, WALL_NORMALS};
+use crate::particles::{Particles, StateMut};
+use crate::scene::DemParams;
 
 /// ζ of the linear spring–dashpot that gives restitution `e` (e = 0 → ζ = 1, critical).
 pub fn zeta_from_restitution(e: f64) -> f64 {
@@ -114,96 +97,15 @@ pub fn max_overlap(kn: f64, m_star: f64, zeta: f64, v0: f64) -> f64 {
     v0 / (w0 * s) * (-zeta * w0 * t).exp() * (w0 * s * t).sin()
 }
 
-impl DemParams {
-    /// The reference impact speed V of the default-stiffness rule (module comment).
-    pub fn reference_speed(scene: &Scene) -> f64 {
-        if let Some(v) = scene.contact.impact_speed {
-            return v;
-        }
-        let g = scene.gravity;
-        let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
-        let mut v: f64 = 0.1;
-        if gn > 0.0 {
-            let fall = (g[0].abs() * scene.size[0] + g[1].abs() * scene.size[1]) / gn;
-            v = v.max((2.0 * gn * fall).sqrt());
-        }
-        for p in &scene.particles {
-            v = v.max((p.velocity[0].powi(2) + p.velocity[1].powi(2)).sqrt());
-            if let (Some(a), Some(s)) = (p.anchor, p.spring) {
-                let r = ((p.center[0] - a[0]).powi(2) + (p.center[1] - a[1]).powi(2)).sqrt();
-                v = v.max((s.stiffness / p.mass()).sqrt() * (r - s.rest_length).abs());
-            }
-        }
-        v
+/// The largest DEM sub-step: t_c of the lightest pair (m* = m_min/2) over
+/// `steps_per_contact`; with ζ ≈ 1 (e = 0) the undamped period. Infinite without disks.
+pub fn sub_step(kn: f64, zeta: f64, m_min: f64, steps_per_contact: f64) -> f64 {
+    if m_min.is_finite() && kn > 0.0 {
+        let z = if zeta < 0.99 { zeta } else { 0.0 };
+        contact_duration(kn, 0.5 * m_min, z) / steps_per_contact
+    } else {
+        f64::INFINITY
     }
-
-    /// k_n = max_i m_i (V/(ε d_i))² (module comment), or `contact.stiffness`.
-    pub fn stiffness(scene: &Scene) -> f64 {
-        if let Some(k) = scene.contact.stiffness {
-            return k;
-        }
-        let v = Self::reference_speed(scene);
-        let eps = scene.contact.max_overlap;
-        scene
-            .particles
-            .iter()
-            .map(|p| p.mass() * (v / (eps * p.diameter)).powi(2))
-            .fold(0.0, f64::max)
-    }
-
-    pub fn from_scene(scene: &Scene) -> Self {
-        let c = &scene.contact;
-        let kn = Self::stiffness(scene);
-        let zeta = zeta_from_restitution(c.restitution);
-        let m_min = scene
-            .particles
-            .iter()
-            .map(|p| p.mass())
-            .fold(f64::INFINITY, f64::min);
-        let h_max = if m_min.is_finite() && kn > 0.0 {
-            // The lightest pair, m* = m_min/2. With ζ = 1 (e = 0) use the undamped period.
-            let z = if zeta < 0.99 { zeta } else { 0.0 };
-            contact_duration(kn, 0.5 * m_min, z) / c.steps_per_contact
-        } else {
-            f64::INFINITY
-        };
-        DemParams {
-            kn,
-            kt: c.stiffness_ratio * kn,
-            restitution: c.restitution,
-            zeta,
-            friction: c.friction,
-            no_tension: c.no_tension,
-            h_max,
-        }
-    }
-}
-
-/// What disk `i` touches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Partner {
-    Disk(usize),
-    /// 0 floor (y = 0), 1 lid (y = H), 2 left (x = 0), 3 right (x = W).
-    Wall(usize),
-}
-
-/// Outward normals of the four walls (from a disk inside towards the wall).
-pub const WALL_NORMALS: [[f64; 2]; 4] = [[0.0, -1.0], [0.0, 1.0], [-1.0, 0.0], [1.0, 0.0]];
-
-/// One active contact as the last force evaluation saw it (same fields for rapier,
-/// `bodies::Bodies::contacts`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Contact {
-    pub i: usize,
-    pub other: Partner,
-    /// From i towards the partner.
-    pub normal: [f64; 2],
-    /// δ > 0 [m].
-    pub overlap: f64,
-    /// F_n [N per unit depth], > 0 repulsive; the force on i is −F_n n + F_t t.
-    pub normal_force: f64,
-    /// F_t along t = (−n_y, n_x) [N per unit depth].
-    pub tangential_force: f64,
 }
 
 /// Uniform grid of cells of twice the largest radius: each disk's partners are in the
@@ -267,20 +169,11 @@ impl Grid {
     }
 }
 
-/// The DEM's disks and contact state.
+/// The DEM's contact state; the disks are the store's.
 #[derive(Debug, Clone)]
 pub struct Dem {
     size: [f64; 2],
     params: DemParams,
-    x: Vec<[f64; 2]>,
-    v: Vec<[f64; 2]>,
-    theta: Vec<f64>,
-    omega: Vec<f64>,
-    radius: Vec<f64>,
-    mass: Vec<f64>,
-    inertia: Vec<f64>,
-    /// Anchor and Eq. 7 parameters (trapping particles).
-    spring: Vec<Option<([f64; 2], Spring)>>,
     /// Contact force and moment on each disk at the current state.
     force: Vec<[f64; 3]>,
     /// Velocity and spin predicted at the end of the sub-step for the dashpots:
@@ -288,47 +181,49 @@ pub struct Dem {
     /// step late. The tangential spring grows with the mid-step velocity v_{n+½}, which
     /// is exactly the drift of the positions.
     v_pred: Vec<[f64; 3]>,
-    /// Tangential spring ξ of each active contact, listed under disk i (the lower index
-    /// of a pair) as (partner key, ξ): a disk has a handful of contacts, so a short list
+    /// Tangential spring ξ of each active contact, listed under disk i (the lower slot of
+    /// a pair) as (partner key, ξ): a disk has a handful of contacts, so a short list
     /// beats a hash map. Rebuilt every force evaluation from the previous one.
     history: Vec<Vec<(u32, f64)>>,
     prev_history: Vec<Vec<(u32, f64)>>,
     contacts: Vec<Contact>,
     grid: Grid,
+    /// The largest radius the grid was built for.
+    r_max: f64,
     substeps: u64,
 }
 
-impl Dem {
-    pub fn new(scene: &Scene) -> Self {
-        Self::with_params(scene, DemParams::from_scene(scene))
+/// Partner key in the history lists: a disk's id, or u32::MAX − wall (ids stay valid when
+/// disks are removed; slots do not).
+fn key(st: &StateMut, other: Partner) -> u32 {
+    match other {
+        Partner::Disk(j) => st.props[j].id as u32,
+        Partner::Wall(k) => u32::MAX - k as u32,
     }
+}
 
-    pub fn with_params(scene: &Scene, params: DemParams) -> Self {
-        let ps = &scene.particles;
-        let r_max = ps.iter().map(|p| p.radius()).fold(0.0, f64::max);
+impl Dem {
+    /// The contact state of `particles` at rest, with their initial contact forces.
+    pub fn new(particles: &mut Particles, params: DemParams, size: [f64; 2]) -> Self {
+        let n = particles.len();
+        let r_max = particles
+            .all_props()
+            .iter()
+            .map(|p| p.radius)
+            .fold(0.0, f64::max);
         let mut dem = Dem {
-            size: scene.size,
+            size,
             params,
-            x: ps.iter().map(|p| p.center).collect(),
-            v: ps.iter().map(|p| p.velocity).collect(),
-            theta: vec![0.0; ps.len()],
-            omega: vec![0.0; ps.len()],
-            radius: ps.iter().map(|p| p.radius()).collect(),
-            mass: ps.iter().map(|p| p.mass()).collect(),
-            inertia: ps.iter().map(|p| p.inertia()).collect(),
-            spring: ps
-                .iter()
-                .map(|p| p.anchor.zip(p.spring))
-                .collect::<Vec<_>>(),
-            force: vec![[0.0; 3]; ps.len()],
-            v_pred: vec![[0.0; 3]; ps.len()],
-            history: vec![Vec::new(); ps.len()],
-            prev_history: vec![Vec::new(); ps.len()],
+            force: vec![[0.0; 3]; n],
+            v_pred: vec![[0.0; 3]; n],
+            history: vec![Vec::new(); n],
+            prev_history: vec![Vec::new(); n],
             contacts: Vec::new(),
-            grid: Grid::new(scene.size, r_max.max(1e-300)),
+            grid: Grid::new(size, r_max.max(1e-300)),
+            r_max,
             substeps: 0,
         };
-        dem.compute_forces(0.0);
+        dem.compute_forces(&particles.state_mut(), 0.0);
         dem
     }
 
@@ -336,118 +231,55 @@ impl Dem {
         &self.params
     }
 
-    pub fn len(&self) -> usize {
-        self.x.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
-    }
-
-    pub fn state(&self, i: usize) -> BodyState {
-        BodyState {
-            x: self.x[i][0],
-            y: self.x[i][1],
-            vx: self.v[i][0],
-            vy: self.v[i][1],
-            angle: self.theta[i],
-            omega: self.omega[i],
-        }
-    }
-
-    /// Sets a disk's state (tests: impacts with spin); contact history is kept.
-    pub fn set_state(&mut self, i: usize, s: BodyState) {
-        self.x[i] = [s.x, s.y];
-        self.v[i] = [s.vx, s.vy];
-        self.theta[i] = s.angle;
-        self.omega[i] = s.omega;
-    }
-
-    /// The contacts of the last force evaluation.
-    pub fn contacts(&self) -> &[Contact] {
-        &self.contacts
-    }
-
     /// Sub-steps taken so far.
     pub fn substeps(&self) -> u64 {
         self.substeps
     }
 
-    /// Advances by `dt` in ⌈dt/h_max⌉ equal sub-steps. `gravity` and `ext` (fluid force
-    /// and torque per disk, [fx, fy, torque]) are held constant over `dt`.
-    pub fn advance(&mut self, dt: f64, gravity: [f64; 2], ext: &[[f64; 3]]) {
-        if dt <= 0.0 {
-            return;
-        }
-        let n = (dt / self.params.h_max).ceil().max(1.0) as usize;
-        let h = dt / n as f64;
-        for _ in 0..n {
-            self.kick(0.5 * h);
-            self.free_flow(h, gravity, ext);
-            self.compute_forces(h);
-            self.kick(0.5 * h);
-            self.substeps += 1;
+    fn kick(&self, st: &mut StateMut, h: f64) {
+        for (i, f) in self.force.iter().enumerate() {
+            let p = &st.props[i];
+            st.velocity[i][0] += h * f[0] / p.mass;
+            st.velocity[i][1] += h * f[1] / p.mass;
+            st.omega[i] += h * f[2] / p.inertia;
         }
     }
 
-    fn kick(&mut self, h: f64) {
-        for i in 0..self.x.len() {
-            let f = self.force[i];
-            self.v[i][0] += h * f[0] / self.mass[i];
-            self.v[i][1] += h * f[1] / self.mass[i];
-            self.omega[i] += h * f[2] / self.inertia[i];
-        }
-    }
-
-    /// Exact motion under a constant acceleration, or RK4 with the Eq. 7 spring.
-    fn free_flow(&mut self, h: f64, g: [f64; 2], ext: &[[f64; 3]]) {
-        for i in 0..self.x.len() {
-            let (m, e) = (self.mass[i], ext[i]);
-            let a = [g[0] + e[0] / m, g[1] + e[1] / m];
-            let (x, v) = (self.x[i], self.v[i]);
-            match &self.spring[i] {
-                Some((anchor, s)) => {
-                    let n = spring::rk4_substeps(s, m, h);
-                    let rel = [x[0] - anchor[0], x[1] - anchor[1]];
-                    let (xr, ve) = spring::advance_trapping(rel, v, s, m, a, h, n);
-                    self.x[i] = [xr[0] + anchor[0], xr[1] + anchor[1]];
-                    self.v[i] = ve;
-                }
-                None => {
-                    self.x[i] = [
-                        x[0] + v[0] * h + 0.5 * a[0] * h * h,
-                        x[1] + v[1] * h + 0.5 * a[1] * h * h,
-                    ];
-                    self.v[i] = [v[0] + a[0] * h, v[1] + a[1] * h];
-                }
-            }
-            let alpha = e[2] / self.inertia[i];
-            self.theta[i] += self.omega[i] * h + 0.5 * alpha * h * h;
-            self.omega[i] += alpha * h;
-        }
-    }
-
-    /// Partner key in the history lists: a disk index, or n + wall.
-    fn key(&self, other: Partner) -> u32 {
-        match other {
-            Partner::Disk(j) => j as u32,
-            Partner::Wall(k) => (self.x.len() + k) as u32,
+    /// Free motion over a sub-step (`Props::free_motion`).
+    fn free_flow(st: &mut StateMut, h: f64, g: [f64; 2]) {
+        for i in 0..st.props.len() {
+            let p = &st.props[i];
+            let (x, v) = (st.position[i], st.velocity[i]);
+            let s = crate::particles::BodyState {
+                x: x[0],
+                y: x[1],
+                vx: v[0],
+                vy: v[1],
+                angle: st.angle[i],
+                omega: st.omega[i],
+            };
+            let e = p.free_motion(s, p.acceleration(g, st.fluid_force[i]), h);
+            st.position[i] = [e.x, e.y];
+            st.velocity[i] = [e.vx, e.vy];
+            st.angle[i] = e.angle;
+            st.omega[i] = e.omega;
         }
     }
 
     /// Contact forces at the current state; `h` is the time since the last evaluation
     /// (the tangential springs grow by v_t h).
-    fn compute_forces(&mut self, h: f64) {
+    fn compute_forces(&mut self, st: &StateMut, h: f64) {
         std::mem::swap(&mut self.history, &mut self.prev_history);
         self.history.iter_mut().for_each(Vec::clear);
         self.contacts.clear();
-        let n = self.x.len();
+        let n = st.props.len();
         for i in 0..n {
-            let (f, m, ii) = (self.force[i], self.mass[i], self.inertia[i]);
+            let (f, p) = (self.force[i], &st.props[i]);
+            let v = st.velocity[i];
             self.v_pred[i] = [
-                self.v[i][0] + 0.5 * h * f[0] / m,
-                self.v[i][1] + 0.5 * h * f[1] / m,
-                self.omega[i] + 0.5 * h * f[2] / ii,
+                v[0] + 0.5 * h * f[0] / p.mass,
+                v[1] + 0.5 * h * f[1] / p.mass,
+                st.omega[i] + 0.5 * h * f[2] / p.inertia,
             ];
         }
         self.force.iter_mut().for_each(|f| *f = [0.0; 3]);
@@ -456,11 +288,11 @@ impl Dem {
         let v_max = (0..n)
             .map(|i| {
                 let v = self.v_pred[i];
-                (v[0] * v[0] + v[1] * v[1]).sqrt() + v[2].abs() * self.radius[i]
+                (v[0] * v[0] + v[1] * v[1]).sqrt() + v[2].abs() * st.props[i].radius
             })
             .fold(0.0, f64::max);
         let skin = (h * v_max).min(0.1 * self.grid.cell);
-        self.grid.build(&self.x);
+        self.grid.build(st.position);
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         for i in 0..n {
             let c = self.grid.of[i] as usize;
@@ -474,44 +306,58 @@ impl Dem {
                         if j <= i {
                             continue;
                         }
-                        let d = [self.x[j][0] - self.x[i][0], self.x[j][1] - self.x[i][1]];
+                        let (xi, xj) = (st.position[i], st.position[j]);
+                        let d = [xj[0] - xi[0], xj[1] - xi[1]];
                         let dist2 = d[0] * d[0] + d[1] * d[1];
-                        let rsum = self.radius[i] + self.radius[j];
+                        let rsum = st.props[i].radius + st.props[j].radius;
                         if dist2 >= (rsum + skin).powi(2) || dist2 == 0.0 {
                             continue;
                         }
                         let dist = dist2.sqrt();
                         let nrm = [d[0] / dist, d[1] / dist];
-                        self.contact(i, Partner::Disk(j), nrm, rsum - dist, h);
+                        self.contact(st, i, Partner::Disk(j), nrm, rsum - dist, h);
                     }
                 }
             }
-            let (r, p) = (self.radius[i], self.x[i]);
+            let (r, p) = (st.props[i].radius, st.position[i]);
             let gaps = [p[1], self.size[1] - p[1], p[0], self.size[0] - p[0]];
             for (k, gap) in gaps.iter().enumerate() {
                 if *gap < r + skin {
-                    self.contact(i, Partner::Wall(k), WALL_NORMALS[k], r - gap, h);
+                    self.contact(st, i, Partner::Wall(k), WALL_NORMALS[k], r - gap, h);
                 }
             }
         }
     }
 
     /// The contact law of the module comment, for one pair.
-    fn contact(&mut self, i: usize, other: Partner, n: [f64; 2], overlap: f64, h: f64) {
+    fn contact(
+        &mut self,
+        st: &StateMut,
+        i: usize,
+        other: Partner,
+        n: [f64; 2],
+        overlap: f64,
+        h: f64,
+    ) {
         let p = self.params;
         let t = [-n[1], n[0]];
-        let (ri, mi, ii) = (self.radius[i], self.mass[i], self.inertia[i]);
+        let pi_ = &st.props[i];
+        let (ri, mi, ii) = (pi_.radius, pi_.mass, pi_.inertia);
         let (vj, pj, rj, inv_mj, inv_mtj) = match other {
-            Partner::Disk(j) => (
-                [self.v[j][0], self.v[j][1], self.omega[j]],
-                self.v_pred[j],
-                self.radius[j],
-                1.0 / self.mass[j],
-                1.0 / self.mass[j] + self.radius[j].powi(2) / self.inertia[j],
-            ),
+            Partner::Disk(j) => {
+                let q = &st.props[j];
+                (
+                    [st.velocity[j][0], st.velocity[j][1], st.omega[j]],
+                    self.v_pred[j],
+                    q.radius,
+                    1.0 / q.mass,
+                    1.0 / q.mass + q.radius.powi(2) / q.inertia,
+                )
+            }
             Partner::Wall(_) => ([0.0; 3], [0.0; 3], 0.0, 0.0, 0.0),
         };
-        let (vi, pi) = ([self.v[i][0], self.v[i][1], self.omega[i]], self.v_pred[i]);
+        let vi = [st.velocity[i][0], st.velocity[i][1], st.omega[i]];
+        let pi = self.v_pred[i];
         // Normal and tangential relative velocity of the contact points, from velocity `a`
         // of i and `b` of the partner ([vx, vy, ω]).
         let rel = |a: [f64; 3], b: [f64; 3]| {
@@ -550,7 +396,7 @@ impl Dem {
             fnorm = fnorm.max(0.0);
         }
         let limit = p.friction * fnorm.max(0.0);
-        let key = self.key(other);
+        let key = key(st, other);
         let mut ft;
         if overlap > 0.0 {
             let old = self.prev_history[i]
@@ -589,17 +435,69 @@ impl Dem {
             tangential_force: ft,
         });
     }
+}
 
-    /// Translational + rotational kinetic energy [J per unit depth].
-    pub fn kinetic_energy(&self) -> f64 {
-        (0..self.len())
-            .map(|i| {
-                let v = self.v[i];
-                0.5 * self.mass[i] * (v[0] * v[0] + v[1] * v[1])
-                    + 0.5 * self.inertia[i] * self.omega[i].powi(2)
-            })
-            .sum()
+impl Engine for Dem {
+    /// Advances by `dt` in ⌈dt/h_max⌉ equal sub-steps, gravity and the store's fluid
+    /// forces held constant over `dt`.
+    fn advance(&mut self, particles: &mut Particles, gravity: [f64; 2], dt: f64) {
+        if dt <= 0.0 {
+            return;
+        }
+        let n = (dt / self.params.h_max).ceil().max(1.0) as usize;
+        let h = dt / n as f64;
+        let mut st = particles.state_mut();
+        for _ in 0..n {
+            self.kick(&mut st, 0.5 * h);
+            Self::free_flow(&mut st, h, gravity);
+            self.compute_forces(&st, h);
+            self.kick(&mut st, 0.5 * h);
+            self.substeps += 1;
+        }
     }
+
+    fn contacts(&self, _particles: &Particles) -> Vec<Contact> {
+        self.contacts.clone()
+    }
+
+    /// A new disk: no force or history yet; a larger radius rebuilds the search grid and a
+    /// lighter mass shortens the sub-step.
+    fn inserted(&mut self, particles: &Particles) {
+        let p = particles.props(particles.len() - 1);
+        self.force.push([0.0; 3]);
+        self.v_pred.push([0.0; 3]);
+        self.history.push(Vec::new());
+        self.prev_history.push(Vec::new());
+        if p.radius > self.r_max {
+            self.r_max = p.radius;
+            self.grid = Grid::new(self.size, p.radius);
+        }
+        let q = &self.params;
+        self.params.h_max = self
+            .params
+            .h_max
+            .min(sub_step(q.kn, q.zeta, p.mass, q.steps_per_contact));
+    }
+
+    /// Its force and history go; the contacts it was in are dropped and the slots above
+    /// it move down, as in the store.
+    fn removing(&mut self, _particles: &Particles, slot: usize) {
+        self.force.remove(slot);
+        self.v_pred.remove(slot);
+        self.history.remove(slot);
+        self.prev_history.remove(slot);
+        let shift = |k: usize| if k > slot { k - 1 } else { k };
+        self.contacts.retain(|c| c.i != slot && c.other != Partner::Disk(slot));
+        for c in &mut self.contacts {
+            c.i = shift(c.i);
+            if let Partner::Disk(j) = &mut c.other {
+                *j = shift(*j);
+            }
+        }
+    }
+
+    /// The contact history is kept.
+    fn state_set(&mut self, _particles: &Particles, _slot: usize) {}
 }
 
 #[cfg(test)]

@@ -1,0 +1,148 @@
+//! The rigid bodies and who resolves their contacts (Eqs. 5–9): the particle store and a
+//! contact model behind one interface, [`Engine`]: rapier2d (`rapier.rs`, the default) or
+//! the in-house Cundall–Strack DEM (`dem.rs`). Both advance the same store with the same
+//! free motion (`particles::Props::free_motion`) and add their contact impulses or forces.
+
+pub mod dem;
+pub mod rapier;
+
+use crate::particles::{BodyState, Particles};
+use crate::scene::{ContactModel, ContactParams, Particle};
+
+/// What disk `i` touches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Partner {
+    Disk(usize),
+    /// 0 floor (y = 0), 1 lid (y = H), 2 left (x = 0), 3 right (x = W).
+    Wall(usize),
+}
+
+/// Outward normals of the four walls (from a disk inside towards the wall).
+pub const WALL_NORMALS: [[f64; 2]; 4] = [[0.0, -1.0], [0.0, 1.0], [-1.0, 0.0], [1.0, 0.0]];
+
+/// One active contact after the last step, in the same terms for both models. `i` and a
+/// `Partner::Disk` are slots of the store.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    pub i: usize,
+    pub other: Partner,
+    /// From i towards the partner.
+    pub normal: [f64; 2],
+    /// δ > 0 [m].
+    pub overlap: f64,
+    /// F_n [N per unit depth], > 0 repulsive; the force on i is −F_n n + F_t t.
+    pub normal_force: f64,
+    /// F_t along t = (−n_y, n_x) [N per unit depth].
+    pub tangential_force: f64,
+}
+
+/// A contact model. It keeps only its own contact state; the disks are the store's.
+pub trait Engine {
+    /// Advances every disk of `particles` by `dt`: free motion under `gravity` and the
+    /// store's fluid forces, plus the contacts.
+    fn advance(&mut self, particles: &mut Particles, gravity: [f64; 2], dt: f64);
+    /// The active contacts after the last step.
+    fn contacts(&self, particles: &Particles) -> Vec<Contact>;
+    /// The store's last slot is a new disk.
+    fn inserted(&mut self, particles: &Particles);
+    /// The disk in `slot` is about to leave the store.
+    fn removing(&mut self, particles: &Particles, slot: usize);
+    /// The store's state of `slot` was overwritten from outside.
+    fn state_set(&mut self, particles: &Particles, slot: usize);
+}
+
+/// The store and its contact model.
+pub struct Bodies {
+    pub particles: Particles,
+    engine: Box<dyn Engine>,
+    gravity: [f64; 2],
+}
+
+impl Bodies {
+    pub fn new(
+        particles: &[Particle],
+        contact: &ContactParams,
+        size: [f64; 2],
+        gravity: [f64; 2],
+    ) -> Self {
+        let mut store = Particles::new(particles);
+        let engine: Box<dyn Engine> = match &contact.model {
+            ContactModel::Rapier(r) => {
+                Box::new(rapier::Rapier::new(&store, contact, r, size, gravity))
+            }
+            ContactModel::Dem(d) => Box::new(dem::Dem::new(&mut store, *d, size)),
+        };
+        Bodies {
+            particles: store,
+            engine,
+            gravity,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+
+    pub fn state(&self, slot: usize) -> BodyState {
+        self.particles.state(slot)
+    }
+
+    /// Overwrites a disk's state (tests: impacts with a given velocity and spin).
+    pub fn set_state(&mut self, slot: usize, s: BodyState) {
+        self.particles.set_state(slot, s);
+        self.engine.state_set(&self.particles, slot);
+    }
+
+    /// Adds a disk at time `t`; returns its id.
+    pub fn insert(&mut self, p: &Particle, t: f64) -> usize {
+        let id = self.particles.insert(p, t);
+        self.engine.inserted(&self.particles);
+        id
+    }
+
+    /// Removes the disk in `slot` at time `t`.
+    pub fn remove(&mut self, slot: usize, t: f64) {
+        self.engine.removing(&self.particles, slot);
+        self.particles.remove(slot, t);
+    }
+
+    /// Advances every disk by `dt` (Eqs. 5–9).
+    pub fn advance(&mut self, dt: f64) {
+        self.engine.advance(&mut self.particles, self.gravity, dt);
+    }
+
+    pub fn contacts(&self) -> Vec<Contact> {
+        self.engine.contacts(&self.particles)
+    }
+
+    /// The velocity (v_x, v_y, ω) the disk in `slot` would have at the end of a step `dt`
+    /// under gravity and its spring–dashpot alone (no fluid force, no contact): what the
+    /// coupling imposes on the fluid it covers before the projection (docs/method.md,
+    /// "How the solid and the fluid are coupled").
+    pub fn free_velocity(&self, slot: usize, dt: f64) -> [f64; 3] {
+        let p = self.particles.props(slot);
+        let a = [self.gravity[0], self.gravity[1], 0.0];
+        let s = p.free_motion(self.particles.state(slot), a, dt);
+        [s.vx, s.vy, s.omega]
+    }
+}
+
+/// Geometric overlap of the disk in `slot` with its partner [m] (< 0: a gap), in a box of
+/// `size`.
+pub fn overlap(particles: &Particles, size: [f64; 2], slot: usize, other: Partner) -> f64 {
+    let (s, r) = (particles.state(slot), particles.props(slot).radius);
+    match other {
+        Partner::Disk(j) => {
+            let o = particles.state(j);
+            r + particles.props(j).radius - ((o.x - s.x).powi(2) + (o.y - s.y).powi(2)).sqrt()
+        }
+        Partner::Wall(k) => {
+            let gap = [s.y, size[1] - s.y, s.x, size[0] - s.x][k];
+            r - gap
+        }
+    }
+}

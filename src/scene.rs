@@ -1,0 +1,192 @@
+//! The resolved scene: what the solvers read. Every default is applied and every number
+//! validated (by `case`, which alone knows the TOML keys); the types here are plain Rust.
+//! SI units throughout, per unit depth.
+
+/// A fluid or particle speed beyond this is taken as a blow-up [m/s] (the dam-break surge
+/// is 3.5 m/s; beyond it motion is no longer physics): the run stops with a diagnosis.
+pub const SPEED_LIMIT: f64 = 1.0e3;
+
+/// A fully resolved, validated scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub title: String,
+    /// Box width and height [m]; walls on all four sides.
+    pub size: [f64; 2],
+    /// [m/s²]
+    pub gravity: [f64; 2],
+    pub end_time: f64,
+    pub output_interval: f64,
+    /// Upper bound of the time step [s].
+    pub max_dt: f64,
+    /// In id order (the case file's `[[particles]]` order).
+    pub particles: Vec<Particle>,
+    pub contact: ContactParams,
+    /// `None`: no grid at all.
+    pub fluid: Option<FluidParams>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Tied to a fixed anchor by an Eq. 7 spring–dashpot.
+    Trapping,
+    /// Free, carried by the flow.
+    Moving,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Trapping => "trapping",
+            Kind::Moving => "moving",
+        }
+    }
+}
+
+/// Eq. 7 parameters of one trapping particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spring {
+    /// k [N/m per unit depth]
+    pub stiffness: f64,
+    /// c [N s/m per unit depth]
+    pub damping: f64,
+    /// r_0 [m]
+    pub rest_length: f64,
+}
+
+/// One disk as it starts.
+#[derive(Debug, Clone)]
+pub struct Particle {
+    pub kind: Kind,
+    pub diameter: f64,
+    /// σ [kg/m³]
+    pub density: f64,
+    pub center: [f64; 2],
+    pub velocity: [f64; 2],
+    /// Trapping particles: the fixed anchor and its spring (both or neither).
+    pub tether: Option<Tether>,
+}
+
+/// A trapping particle's anchor and spring–dashpot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tether {
+    pub anchor: [f64; 2],
+    pub spring: Spring,
+}
+
+impl Particle {
+    pub fn radius(&self) -> f64 {
+        0.5 * self.diameter
+    }
+    /// Mass per unit depth, m = σ π d²/4 [kg/m].
+    pub fn mass(&self) -> f64 {
+        self.density * std::f64::consts::PI * self.diameter * self.diameter / 4.0
+    }
+    /// Moment of inertia per unit depth of a solid disk, I = m d²/8 [kg m].
+    pub fn inertia(&self) -> f64 {
+        self.mass() * self.diameter * self.diameter / 8.0
+    }
+    pub fn anchor(&self) -> Option<[f64; 2]> {
+        self.tether.map(|t| t.anchor)
+    }
+}
+
+/// How contacts are resolved: the coefficients both models share, and the model's own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactParams {
+    /// Normal restitution e in [0, 1].
+    pub restitution: f64,
+    /// Coulomb friction μ.
+    pub friction: f64,
+    pub model: ContactModel,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ContactModel {
+    Rapier(RapierParams),
+    Dem(DemParams),
+}
+
+impl ContactModel {
+    pub fn name(&self) -> &'static str {
+        match self {
+            ContactModel::Rapier(_) => "rapier",
+            ContactModel::Dem(_) => "dem",
+        }
+    }
+}
+
+/// How Eq. 7 is integrated in the rapier model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpringIntegrator {
+    /// RK4 over each step (with gravity and the fluid force), handed to rapier as its
+    /// end-of-step velocity and start position (docs/method.md, departures).
+    Exact,
+    /// rapier's `SpringJoint`, first order; kept as the measured baseline.
+    RapierJoint,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RapierParams {
+    pub spring: SpringIntegrator,
+    /// TGS substeps per step (`num_solver_iterations`).
+    pub substeps: usize,
+    /// The contacts' natural frequency [Hz] (`contact_softness`).
+    pub contact_frequency: f64,
+}
+
+/// The Cundall–Strack contact law, resolved for one scene (`contact::dem`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemParams {
+    /// Normal stiffness k_n [N/m per unit depth].
+    pub kn: f64,
+    /// Tangential stiffness k_t [N/m per unit depth].
+    pub kt: f64,
+    /// Normal restitution e (sets ζ).
+    pub restitution: f64,
+    /// Damping ratio ζ = −ln e/√(π² + ln² e) of both dashpots.
+    pub zeta: f64,
+    /// Coulomb friction coefficient μ.
+    pub friction: f64,
+    /// Clip F_n at 0 (no attraction).
+    pub no_tension: bool,
+    /// Sub-steps per contact duration t_c/h.
+    pub steps_per_contact: f64,
+    /// Largest sub-step [s], t_c of the lightest pair / `steps_per_contact`.
+    pub h_max: f64,
+}
+
+/// The fluid on its grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FluidParams {
+    /// Square cells over `Scene::size`.
+    pub cells: [usize; 2],
+    pub walls: Walls,
+    /// Advective CFL number in (0, ½].
+    pub cfl: f64,
+    pub liquid: Phase,
+    pub gas: Phase,
+    /// The initial liquid: a union of boxes.
+    pub liquid_boxes: Vec<Rect>,
+    /// Relative residual of the pressure solve.
+    pub pressure_tolerance: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    /// [kg/m³]
+    pub density: f64,
+    /// μ [Pa s]
+    pub viscosity: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rect {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Walls {
+    FreeSlip,
+    NoSlip,
+}
