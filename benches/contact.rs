@@ -12,8 +12,9 @@
 //! per simulated second is 1000 / throughput (docs/performance.md, "Contact models").
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use sieveflow::bodies::Bodies;
-use sieveflow::case::{load_str, Scene};
+use sieveflow::contact::Bodies;
+use sieveflow::case::load_str;
+use sieveflow::scene::Scene;
 use std::time::Duration;
 
 const D: f64 = 0.01;
@@ -104,7 +105,7 @@ fn bench(c: &mut Criterion) {
                 let steps = (sim_ms as f64 * 1e-3 / DT).round() as usize;
                 let id = format!("{model}/{n}");
                 if kind == "rest" {
-                    let mut b = Bodies::new(&make());
+                    let mut b = Bodies::from_scene(&make());
                     g.bench_function(&id, |bch| {
                         bch.iter(|| {
                             for _ in 0..steps {
@@ -116,7 +117,7 @@ fn bench(c: &mut Criterion) {
                     let sc = make();
                     g.bench_function(&id, |bch| {
                         bch.iter_batched(
-                            || Bodies::new(&sc),
+                            || Bodies::from_scene(&sc),
                             |mut b| {
                                 for _ in 0..steps {
                                     b.advance(DT);

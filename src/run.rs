@@ -3,7 +3,7 @@
 
 use crate::case::{self, LoadedCase};
 use crate::output::{FrameSink, View};
-use crate::record::{self, CaseText, Outcome, RecordOptions, Recorder};
+use crate::record::{self, Outcome, RecordOptions, Recorder};
 use crate::sim::{Simulation, Stop};
 use crate::summary::{Frame, Summary};
 use std::path::{Path, PathBuf};
@@ -114,12 +114,9 @@ pub fn execute(
     let record_options = RecordOptions {
         live: opts.live.clone(),
     };
-    let case_text = CaseText {
-        path: case.path.clone(),
-        toml: case.effective_toml.clone(),
-    };
     let mut recorder =
-        Recorder::create_with(&mcap, &case_text, &record_options).map_err(RunError::Output)?;
+        Recorder::create_with(&mcap, &case.path, &case.effective_toml, &record_options)
+            .map_err(RunError::Output)?;
     if let Some(url) = recorder.live_url() {
         eprintln!("live: {url} (Foxglove: Open connection, Foxglove WebSocket)");
     }

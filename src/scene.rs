@@ -88,6 +88,9 @@ impl Particle {
     pub fn anchor(&self) -> Option<[f64; 2]> {
         self.tether.map(|t| t.anchor)
     }
+    pub fn spring(&self) -> Option<Spring> {
+        self.tether.map(|t| t.spring)
+    }
 }
 
 /// How contacts are resolved: the coefficients both models share, and the model's own.

@@ -12,7 +12,8 @@
 
 use sieveflow::record::grid::FluidFields;
 use sieveflow::record::Recorder;
-use sieveflow::sim::{FrameSink, Simulation};
+use sieveflow::output::FrameSink;
+use sieveflow::sim::Simulation;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -21,7 +22,7 @@ fn synthetic_dam_break(out: &Path, n: usize, frames: usize) {
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/oscillator_c4.toml");
     let loaded = sieveflow::case::load(&case, &[]).unwrap();
     let sim = Simulation::new(loaded.scene.clone());
-    let mut rec = Recorder::create(out, &loaded).unwrap();
+    let mut rec = Recorder::create(out, &loaded.path, &loaded.effective_toml).unwrap();
     let h = 1.0 / n as f64;
     let cells = n * n;
     let (mut phi, mut p, mut alpha, mut u, mut v) = (
@@ -59,7 +60,7 @@ fn synthetic_dam_break(out: &Path, n: usize, frames: usize) {
         }
         let mut frame = sim.frame();
         frame.t = t;
-        rec.frame(&sim, &frame);
+        rec.frame(&sim.view(), &frame);
         rec.log_fluid(
             t,
             &FluidFields {

@@ -24,12 +24,12 @@ fn dam_break(n: usize, end: f64) -> DamBreak {
     let mut frames = common::Frames(Vec::new());
     // Track boundedness every frame (phi_range), not only at the end.
     struct Watch<'a>(&'a mut common::Frames, f64, f64);
-    impl sieveflow::sim::FrameSink for Watch<'_> {
-        fn frame(&mut self, sim: &sieveflow::sim::Simulation, f: &sieveflow::summary::Frame) {
-            let (lo, hi) = sim.fluid.as_ref().unwrap().phi_range();
+    impl sieveflow::output::FrameSink for Watch<'_> {
+        fn frame(&mut self, view: &sieveflow::output::View, f: &sieveflow::summary::Frame) {
+            let (lo, hi) = view.fluid.unwrap().phi_range();
             self.1 = self.1.min(lo);
             self.2 = self.2.max(hi);
-            self.0.frame(sim, f);
+            self.0.frame(view, f);
         }
     }
     let mut w = Watch(&mut frames, f64::INFINITY, f64::NEG_INFINITY);

@@ -1,4 +1,4 @@
-//! The two contact models, rapier2d and the in-house Cundall–Strack DEM (`src/dem`),
+//! The two contact models, rapier2d and the in-house Cundall–Strack DEM (`src/contact/dem.rs`),
 //! against each other and against theory, on the Chung & Ooi (2011) particle-level
 //! benchmarks that apply in 2D (references.md §5), plus the Section 3 oscillator, resting
 //! stacks and piles, and a small granular column collapse.
@@ -7,17 +7,32 @@
 //! is what it is. The numbers are tabulated in docs/validation.md ("Contact models");
 //! `cargo test --release --test dem -- --nocapture` prints them.
 
-use sieveflow::bodies::Bodies;
-use sieveflow::case::{load_str, ContactModel, Scene};
-use sieveflow::dem::{self, Partner};
+use sieveflow::case::load_str;
+use sieveflow::contact::{dem, Bodies, Contact, Partner};
+use sieveflow::scene::{ContactModel, DemParams, Scene};
 use std::f64::consts::PI;
 
-const MODELS: [ContactModel; 2] = [ContactModel::Rapier, ContactModel::Dem];
+/// Which contact model a test scene uses (`contact.model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Model {
+    Rapier,
+    Dem,
+}
 
-fn name(m: ContactModel) -> &'static str {
+const MODELS: [Model; 2] = [Model::Rapier, Model::Dem];
+
+fn name(m: Model) -> &'static str {
     match m {
-        ContactModel::Rapier => "rapier",
-        ContactModel::Dem => "dem",
+        Model::Rapier => "rapier",
+        Model::Dem => "dem",
+    }
+}
+
+/// The DEM's resolved parameters of a `Model::Dem` scene.
+fn dem_params(sc: &Scene) -> DemParams {
+    match &sc.contact.model {
+        ContactModel::Dem(p) => *p,
+        ContactModel::Rapier(_) => panic!("not a DEM scene"),
     }
 }
 
@@ -45,7 +60,7 @@ fn disk(x: f64, y: f64, d: f64, rho: f64) -> D {
 
 /// A scene from case-file text, so the tests go through the same path as a user.
 fn scene(
-    model: ContactModel,
+    model: Model,
     size: [f64; 2],
     gravity: [f64; 2],
     e: f64,
@@ -83,7 +98,7 @@ fn run(b: &mut Bodies, dt: f64, t: f64) {
 // ---------------------------------------------------------------------------------------
 
 /// Max |r(t) − r_exact(t)| / r(0) over 2 s at dt = 1e-4 s (the rapier path's tolerance
-/// is 1e-4·r(0); both models use `bodies::spring`'s RK4, so both must meet it; the DEM
+/// is 1e-4·r(0); both models use `particles::Props::free_motion` (RK4 on Eq. 7), so both must meet it; the DEM
 /// sub-steps its RK4 much finer, so it is closer still).
 #[test]
 fn oscillator_section3_both_models() {
@@ -92,19 +107,19 @@ fn oscillator_section3_both_models() {
             let set = format!("contact.model={}", name(model));
             let c = sieveflow::case::load(std::path::Path::new(case), &[set]).unwrap();
             let p = &c.scene.particles[0];
-            let s = p.spring.unwrap();
-            let (m, a) = (p.mass(), p.anchor.unwrap());
+            let s = p.spring().unwrap();
+            let (m, a) = (p.mass(), p.anchor().unwrap());
             let omega = (s.stiffness / m).sqrt();
             let zeta = s.damping / (2.0 * (s.stiffness * m).sqrt());
             let r0 = 0.1;
-            let mut b = Bodies::new(&c.scene);
+            let mut b = Bodies::from_scene(&c.scene);
             let dt = 1e-4;
             let mut err: f64 = 0.0;
             for k in 1..=20_000 {
                 b.advance(dt);
                 let st = b.state(0);
                 let r = ((st.x - a[0]).powi(2) + (st.y - a[1]).powi(2)).sqrt();
-                let exact = sieveflow::bodies::spring::damped_oscillator_exact(
+                let exact = sieveflow::particles::spring::damped_oscillator_exact(
                     r0,
                     omega,
                     zeta,
@@ -144,7 +159,7 @@ struct Impact {
 
 /// Normal impact of disk 0 (R3, RHO3) on the floor (`wall`) or head-on on an equal disk 1,
 /// each approaching at `v`, no gravity, μ = 0. `dt` is the caller's step.
-fn normal_impact(model: ContactModel, e: f64, v: f64, dt: f64, wall: bool, extra: &str) -> Impact {
+fn normal_impact(model: Model, e: f64, v: f64, dt: f64, wall: bool, extra: &str) -> Impact {
     let d = 2.0 * R3;
     let gap = 0.2 * d;
     let disks = if wall {
@@ -166,7 +181,7 @@ fn normal_impact(model: ContactModel, e: f64, v: f64, dt: f64, wall: bool, extra
     };
     let size = if wall { [0.05, 0.05] } else { [0.1, 0.05] };
     let sc = scene(model, size, [0.0, 0.0], e, 0.0, &disks, extra);
-    let mut b = Bodies::new(&sc);
+    let mut b = Bodies::from_scene(&sc);
     let approach = if wall { gap } else { gap / 2.0 };
     // Until the pair is a diameter apart again (or the rebound is too slow to get there).
     let t_max = approach / v + 4.0 * d / (v * e.max(0.05)) + 20.0 * dt;
@@ -246,11 +261,11 @@ fn normal_impact_rebound_against_restitution() {
     println!("normal impact, v = {V3} m/s (Chung & Ooi test 3 in 2D): rebound ratio / e − 1");
     for wall in [true, false] {
         for (model, dt, extra, label) in [
-            (ContactModel::Rapier, 1e-3, "", "rapier dt=1e-3"),
-            (ContactModel::Rapier, 1e-4, "", "rapier dt=1e-4"),
-            (ContactModel::Dem, 1e-3, "", "dem"),
+            (Model::Rapier, 1e-3, "", "rapier dt=1e-3"),
+            (Model::Rapier, 1e-4, "", "rapier dt=1e-4"),
+            (Model::Dem, 1e-3, "", "dem"),
             (
-                ContactModel::Dem,
+                Model::Dem,
                 1e-3,
                 "no_tension = true",
                 "dem no_tension",
@@ -323,24 +338,23 @@ fn dem_contact_duration_and_max_overlap() {
                 ]
             };
             let size = if wall { [0.05, 0.05] } else { [0.1, 0.05] };
-            let sc = scene(ContactModel::Dem, size, [0.0, 0.0], e, 0.0, &disks, "");
-            let mut dm = dem::Dem::new(&sc);
-            let p = *dm.params();
+            let sc = scene(Model::Dem, size, [0.0, 0.0], e, 0.0, &disks, "");
+            let mut dm = Bodies::from_scene(&sc);
+            let p = dem_params(&sc);
             let h = p.h_max;
             let m = sc.particles[0].mass();
             let (m_star, v0) = if wall { (m, V3) } else { (0.5 * m, 2.0 * V3) };
-            let delta = |dm: &dem::Dem| {
+            let delta = |dm: &Bodies| {
                 if wall {
                     R3 - dm.state(0).y
                 } else {
                     d - (dm.state(1).x - dm.state(0).x)
                 }
             };
-            let ext = vec![[0.0; 3]; sc.particles.len()];
             let mut samples = vec![(0.0, delta(&dm))];
             let mut t = 0.0;
             while samples.len() < 100_000 {
-                dm.advance(h, [0.0, 0.0], &ext);
+                dm.advance(h); // one DEM sub-step of h_max
                 t += h;
                 samples.push((t, delta(&dm)));
                 if samples.last().unwrap().1 < 0.0 && t > 3.0 * gap / V3 {
@@ -389,7 +403,7 @@ fn dem_contact_duration_and_max_overlap() {
 /// heights H = (y − R) + v_y²/2g (constant in flight, so any step end in flight gives
 /// it; no need to catch the apex), the largest overlap at a step end and the number of
 /// step ends in contact during the first impact.
-fn drop_on_floor(model: ContactModel, e: f64, v: f64, dt: f64) -> ([f64; 2], f64, usize) {
+fn drop_on_floor(model: Model, e: f64, v: f64, dt: f64) -> ([f64; 2], f64, usize) {
     let g = 9.81;
     let d = 2.0 * R3;
     let gap = v * v / (2.0 * g);
@@ -402,7 +416,7 @@ fn drop_on_floor(model: ContactModel, e: f64, v: f64, dt: f64) -> ([f64; 2], f64
         &[disk(0.025, R3 + gap, d, RHO3)],
         "",
     );
-    let mut b = Bodies::new(&sc);
+    let mut b = Bodies::from_scene(&sc);
     let mut heights = vec![gap];
     let (mut max_overlap, mut steps) = (0.0_f64, 0);
     let (mut touched, mut last_vy) = (false, 0.0);
@@ -452,14 +466,14 @@ fn restitution_at_low_speed() {
         let mut line = format!("  v = {v:5} m/s:");
         // The DEM's physics does not depend on the caller's step: sample it at 1e-5 s.
         for (model, dt) in [
-            (ContactModel::Rapier, 1e-3),
-            (ContactModel::Rapier, 1e-4),
-            (ContactModel::Dem, 1e-5),
+            (Model::Rapier, 1e-3),
+            (Model::Rapier, 1e-4),
+            (Model::Dem, 1e-5),
         ] {
             let ([r1, r2], ov, n) = drop_on_floor(model, e, v, dt);
             let expected = match model {
-                ContactModel::Rapier => e,
-                ContactModel::Dem => {
+                Model::Rapier => e,
+                Model::Dem => {
                     let sc = scene(
                         model,
                         [0.05, 0.12],
@@ -469,7 +483,7 @@ fn restitution_at_low_speed() {
                         &[disk(0.025, 0.06, 2.0 * R3, RHO3)],
                         "",
                     );
-                    let p = dem::DemParams::from_scene(&sc);
+                    let p = dem_params(&sc);
                     let w0 = (p.kn / sc.particles[0].mass()).sqrt();
                     let e1 = linear_contact_reference(p.zeta, g / (w0 * v), false).0;
                     let e2 = linear_contact_reference(p.zeta, g / (w0 * v * e1), false).0;
@@ -485,7 +499,7 @@ fn restitution_at_low_speed() {
                 r2,
                 ov / (2.0 * R3)
             );
-            if model == ContactModel::Rapier && e * v > g * dt {
+            if model == Model::Rapier && e * v > g * dt {
                 let tol = (2.0 * g * dt / (e * v)).max(0.01);
                 assert!(
                     (r1 / expected - 1.0).abs() <= tol,
@@ -516,20 +530,20 @@ fn restitution_at_low_speed() {
 /// Coulomb bound is μ m V_n, not μ(1+e) m V_n: it slides for tan θ ≥ 3μ with
 /// v_t'/V_t = 1 − μ/tan θ, ω'R/V_t = −2μ/tan θ, and rolls (rigid stick) below.
 /// Returns (v_t'/V_t, ω'R/V_t) for the regime the model is in, None in between.
-fn oblique_theory(model: ContactModel, e: f64, mu: f64, theta: f64) -> Option<(f64, f64)> {
+fn oblique_theory(model: Model, e: f64, mu: f64, theta: f64) -> Option<(f64, f64)> {
     let t = theta.tan();
     // Tangential impulse bound in units of μ m V_n.
     let f = match model {
-        ContactModel::Rapier => 1.0,
-        ContactModel::Dem => 1.0 + e,
+        Model::Rapier => 1.0,
+        Model::Dem => 1.0 + e,
     };
     if t >= 3.0 * mu * f {
         return Some((1.0 - mu * f / t, -2.0 * mu * f / t));
     }
     match model {
-        ContactModel::Rapier => Some((2.0 / 3.0, -2.0 / 3.0)),
-        ContactModel::Dem if t <= 3.0 * mu => Some(((2.0 - e) / 3.0, -2.0 * (1.0 + e) / 3.0)),
-        ContactModel::Dem => None,
+        Model::Rapier => Some((2.0 / 3.0, -2.0 / 3.0)),
+        Model::Dem if t <= 3.0 * mu => Some(((2.0 - e) / 3.0, -2.0 * (1.0 + e) / 3.0)),
+        Model::Dem => None,
     }
 }
 
@@ -545,7 +559,7 @@ fn oblique_rigid_theory(e: f64, mu: f64, theta: f64) -> (f64, f64) {
 }
 
 /// Oblique impact on the floor; returns (v_t'/V_t, ω'R/V_t, v_n'/V_n).
-fn oblique_impact(model: ContactModel, e: f64, mu: f64, theta: f64, dt: f64) -> [f64; 3] {
+fn oblique_impact(model: Model, e: f64, mu: f64, theta: f64, dt: f64) -> [f64; 3] {
     let d = 2.0 * R3;
     let (vt, vn) = (V3 * theta.sin(), V3 * theta.cos());
     let gap = 0.2 * d;
@@ -555,7 +569,7 @@ fn oblique_impact(model: ContactModel, e: f64, mu: f64, theta: f64, dt: f64) -> 
         ..disk(0.02, R3 + gap, d, RHO3)
     };
     let sc = scene(model, [0.2, 0.05], [0.0, 0.0], e, mu, &[p], "");
-    let mut b = Bodies::new(&sc);
+    let mut b = Bodies::from_scene(&sc);
     let mut t = 0.0;
     let mut touched = false;
     while t < gap / vn + 2.0 * d / vn + 20.0 * dt {
@@ -586,13 +600,13 @@ fn oblique_impact_with_friction() {
     ] {
         let theta = f64::to_radians(deg);
         let mut line = format!("  {deg:4}:");
-        for (model, dt) in [(ContactModel::Rapier, 1e-4), (ContactModel::Dem, 1e-3)] {
+        for (model, dt) in [(Model::Rapier, 1e-4), (Model::Dem, 1e-3)] {
             let [vt, w, vn] = oblique_impact(model, e, mu, theta, dt);
             let angle = (vt * theta.sin()).atan2(vn * theta.cos()).to_degrees();
             let et = -(vt + w); // u = v_t + ωR, in units of u₀ = V_t
             let th = oblique_theory(model, e, mu, theta);
             line += &format!(" | {} {vt:.3} {w:+.3} {angle:5.1} {et:+.3}", name(model));
-            if model == ContactModel::Rapier {
+            if model == Model::Rapier {
                 let (rvt, rw) = oblique_rigid_theory(e, mu, theta);
                 line += &format!(" [Coulomb {rvt:.3} {rw:+.3}]");
             }
@@ -615,7 +629,7 @@ fn oblique_impact_with_friction() {
 // ---------------------------------------------------------------------------------------
 
 /// Contact force on disk `k` from contact `c` [N per unit depth], either side.
-fn force_on(k: usize, c: &dem::Contact) -> Option<[f64; 2]> {
+fn force_on(k: usize, c: &Contact) -> Option<[f64; 2]> {
     let (n, t) = (c.normal, [-c.normal[1], c.normal[0]]);
     let f = [
         -c.normal_force * n[0] + c.tangential_force * t[0],
@@ -666,26 +680,26 @@ fn stack_at_rest() {
         })
         .collect();
     for (model, hz) in [
-        (ContactModel::Rapier, 30.0),
-        (ContactModel::Rapier, 300.0),
-        (ContactModel::Dem, 0.0),
+        (Model::Rapier, 30.0),
+        (Model::Rapier, 300.0),
+        (Model::Dem, 0.0),
     ] {
-        let extra = if model == ContactModel::Rapier {
+        let extra = if model == Model::Rapier {
             format!("[solver]\nrapier_contact_frequency = {hz}")
         } else {
             String::new()
         };
         let sc = scene(model, [0.05, 0.1], [0.0, -g], 0.5, 0.3, &disks, &extra);
         let m = sc.particles[0].mass();
-        let mut b = Bodies::new(&sc);
+        let mut b = Bodies::from_scene(&sc);
         run(&mut b, 1e-3, 1.0);
         let p1 = positions(&b);
         run(&mut b, 1e-3, 1.0);
         let shift = max_shift(&p1, &positions(&b));
         let contacts = b.contacts();
         let label = match model {
-            ContactModel::Rapier => format!("rapier {hz} Hz"),
-            ContactModel::Dem => "dem".into(),
+            Model::Rapier => format!("rapier {hz} Hz"),
+            Model::Dem => "dem".into(),
         };
         let mut checks = Vec::new();
         let mut line = format!(
@@ -704,9 +718,9 @@ fn stack_at_rest() {
             let load = (n - k) as f64 * m * g;
             let err = c.normal_force / load - 1.0;
             let expected_overlap = match model {
-                ContactModel::Dem => Some(load / b.dem().unwrap().params().kn),
-                ContactModel::Rapier if k > 0 => Some(load / (0.5 * m * (2.0 * PI * hz).powi(2))),
-                ContactModel::Rapier => None,
+                Model::Dem => Some(load / dem_params(&sc).kn),
+                Model::Rapier if k > 0 => Some(load / (0.5 * m * (2.0 * PI * hz).powi(2))),
+                Model::Rapier => None,
             };
             line += &format!(" {err:+.1e} {:.1e}", c.overlap / d);
             if let Some(o) = expected_overlap {
@@ -718,17 +732,17 @@ fn stack_at_rest() {
         for (k, (err, overlap, expected)) in checks.into_iter().enumerate() {
             assert!(err.abs() < 0.01, "{label} contact {k}: force error {err}");
             match (model, expected) {
-                (ContactModel::Dem, Some(o)) => assert!((overlap / o - 1.0).abs() < 0.01),
-                (ContactModel::Rapier, Some(o)) => assert!(overlap <= 1.5 * o, "{label} {k}"),
+                (Model::Dem, Some(o)) => assert!((overlap / o - 1.0).abs() < 0.01),
+                (Model::Rapier, Some(o)) => assert!(overlap <= 1.5 * o, "{label} {k}"),
                 _ => {}
             }
         }
         match model {
-            ContactModel::Dem => assert!(shift < 1e-4 * d, "{label}: creep {shift}"),
-            ContactModel::Rapier if hz >= 300.0 => {
+            Model::Dem => assert!(shift < 1e-4 * d, "{label}: creep {shift}"),
+            Model::Rapier if hz >= 300.0 => {
                 assert!(shift < 1e-3 * d, "{label}: creep {shift}")
             }
-            ContactModel::Rapier => {}
+            Model::Rapier => {}
         }
     }
 }
@@ -774,12 +788,12 @@ fn piles_at_rest() {
         }
         let top = disks.len() - 1;
         for (model, joint) in [
-            (ContactModel::Rapier, false),
-            (ContactModel::Rapier, true),
-            (ContactModel::Dem, false),
+            (Model::Rapier, false),
+            (Model::Rapier, true),
+            (Model::Dem, false),
         ] {
             let (extra, label) = match (model, joint) {
-                (ContactModel::Rapier, true) => (
+                (Model::Rapier, true) => (
                     "[solver]\nspring = \"rapier-joint\"".to_string(),
                     "rapier (own gravity)".to_string(),
                 ),
@@ -787,7 +801,7 @@ fn piles_at_rest() {
             };
             let sc = scene(model, [width, 0.1], [0.0, -g], 0.5, mu, &disks, &extra);
             let mg = sc.particles[0].mass() * g;
-            let mut b = Bodies::new(&sc);
+            let mut b = Bodies::from_scene(&sc);
             run(&mut b, 1e-3, 1.0);
             let p1 = positions(&b);
             run(&mut b, 1e-3, 1.0);
@@ -823,7 +837,7 @@ fn piles_at_rest() {
                     .map(|c| c.normal[0].abs().asin())
                     .expect("top contact");
                 let t_exp = 0.5 * (0.5 * phi).tan();
-                let get = |f: &dyn Fn(&&dem::Contact) -> bool| {
+                let get = |f: &dyn Fn(&&Contact) -> bool| {
                     cs.iter()
                         .filter(f)
                         .map(|c| (c.normal_force / mg, c.tangential_force.abs() / mg))
@@ -857,7 +871,7 @@ fn piles_at_rest() {
             let weight = disks.len() as f64 * mg;
             assert!(walls[0].abs() < 0.01 * weight && (walls[1] / weight - 1.0).abs() < 0.01);
             assert!(on_top[0].abs() < 0.01 * mg && (on_top[1] / mg - 1.0).abs() < 0.01);
-            if model == ContactModel::Dem || (joint && rows == 2) {
+            if model == Model::Dem || (joint && rows == 2) {
                 assert!(shift < 1e-3 * d, "{label}: creep {shift}");
             }
         }
@@ -871,7 +885,7 @@ fn piles_at_rest() {
 /// A column of `cols` × `rows` disks (d = 1 cm ± 10 %, ρ = 2500) against the left wall,
 /// on a jittered square lattice (seeded), in a 0.5 × 0.15 m box, g = 9.81, e = 0.5,
 /// μ = 0.5.
-fn column(model: ContactModel, cols: usize, rows: usize, seed: u64, extra: &str) -> Scene {
+fn column(model: Model, cols: usize, rows: usize, seed: u64, extra: &str) -> Scene {
     let pitch = 0.0115;
     let mut state = seed
         .wrapping_mul(6364136223846793005)
@@ -900,10 +914,10 @@ const BINS: usize = 50;
 /// Runout and the height profile (top of the highest disk in bins of 1 cm) after
 /// `t_end`. Runout: the 90th percentile of the disks' right edges — disks without rolling
 /// resistance roll away from the pile, and the farthest one says little.
-fn collapse(model: ContactModel, seed: u64, t_end: f64) -> (f64, Vec<f64>) {
+fn collapse(model: Model, seed: u64, t_end: f64) -> (f64, Vec<f64>) {
     let sc = column(model, 6, 10, seed, "");
     let radii: Vec<f64> = sc.particles.iter().map(|p| p.radius()).collect();
-    let mut b = Bodies::new(&sc);
+    let mut b = Bodies::from_scene(&sc);
     run(&mut b, 1e-3, t_end);
     let mut edges = Vec::new();
     let mut profile = vec![0.0_f64; BINS];

@@ -4,8 +4,10 @@
 //!
 //! Errors are the distance |(x, y) − (x, y)_exact| of the centre, which bounds |r − r_exact|.
 
-use sieveflow::case::{self, LoadedCase, SpringIntegrator};
-use sieveflow::sim::{FrameSink, Simulation};
+use sieveflow::case::{self, LoadedCase};
+use sieveflow::scene::{ContactModel, SpringIntegrator};
+use sieveflow::output::{FrameSink, View};
+use sieveflow::sim::Simulation;
 use sieveflow::summary::Frame;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -32,7 +34,7 @@ fn exact(r0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
 struct Track(Vec<(f64, [f64; 4], f64)>);
 
 impl FrameSink for Track {
-    fn frame(&mut self, _sim: &Simulation, f: &Frame) {
+    fn frame(&mut self, _view: &View, f: &Frame) {
         let p = &f.particles[0];
         self.0.push((f.t, [p.x, p.y, p.vx, p.vy], f.kinetic_energy));
     }
@@ -50,7 +52,7 @@ fn run(loaded: &LoadedCase) -> Vec<(f64, [f64; 4], f64)> {
 /// Maximum error over every frame, over r(0), and the number of natural periods covered.
 fn max_error(loaded: &LoadedCase) -> (f64, f64) {
     let p = &loaded.scene.particles[0];
-    let (a, s) = (p.anchor.unwrap(), p.spring.unwrap());
+    let (a, s) = (p.anchor().unwrap(), p.spring().unwrap());
     assert_eq!(s.rest_length, 0.0, "the analytical solution is for r_0 = 0");
     assert_eq!(p.velocity, [0.0, 0.0], "... released at rest");
     let m = p.mass();
@@ -87,7 +89,7 @@ fn section3_cases_are_the_papers() {
     ] {
         let l = load(name, &[]);
         let p = &l.scene.particles[0];
-        let s = p.spring.unwrap();
+        let s = p.spring().unwrap();
         let m = p.mass();
         assert_eq!((p.diameter, p.density, s.stiffness), (0.2, 1200.0, 1.0e4));
         assert!((m - 37.699).abs() < 1e-3, "m = {m}");
@@ -100,7 +102,10 @@ fn section3_cases_are_the_papers() {
         );
         assert_eq!(l.scene.gravity, [0.0, 0.0]);
         assert!(l.scene.fluid.is_none());
-        assert_eq!(l.scene.solver.spring, SpringIntegrator::Exact);
+        let ContactModel::Rapier(r) = &l.scene.contact.model else {
+            panic!("{name}: the rapier contact model");
+        };
+        assert_eq!(r.spring, SpringIntegrator::Exact);
     }
 }
 
@@ -157,7 +162,7 @@ fn rapier_joint_path_is_first_order_and_misses_the_tolerance() {
 /// Energy per unit depth: kinetic + spring, ½ m v² + ½ k (r − r_0)².
 fn energies(loaded: &LoadedCase) -> Vec<(f64, f64, f64)> {
     let p = &loaded.scene.particles[0];
-    let (a, s, m) = (p.anchor.unwrap(), p.spring.unwrap(), p.mass());
+    let (a, s, m) = (p.anchor().unwrap(), p.spring().unwrap(), p.mass());
     run(loaded)
         .into_iter()
         .map(|(t, [x, y, vx, vy], ke)| {
@@ -235,7 +240,7 @@ fn undamped_orbit_without_rest_length_is_the_exact_ellipse() {
     ];
     let l = load("oscillator_c1", &sets);
     let p = &l.scene.particles[0];
-    let (a, k, m) = (p.anchor.unwrap(), p.spring.unwrap().stiffness, p.mass());
+    let (a, k, m) = (p.anchor().unwrap(), p.spring().unwrap().stiffness, p.mass());
     let w = (k / m).sqrt();
     let (r0, v0) = (p.center[0] - a[0], 0.5);
     let worst = run(&l)

@@ -25,7 +25,7 @@ fn fig2_smaller_k_and_smaller_c_give_larger_displacement() {
                 .scene
                 .particles
                 .iter()
-                .map(|p| p.anchor.unwrap())
+                .map(|p| p.anchor().unwrap())
                 .collect();
             let (sim, frames) = common::run(&loaded);
             assert!((sim.t - 0.35).abs() < 1e-12);
@@ -70,7 +70,7 @@ fn fig3_moving_particles_are_held_while_liquid_passes() {
         .particles
         .iter()
         .zip(&loaded.scene.particles)
-        .filter(|(p, s)| s.kind == sieveflow::case::Kind::Moving && p.x > filter_x)
+        .filter(|(p, s)| s.kind == sieveflow::scene::Kind::Moving && p.x > filter_x)
         .count();
     assert_eq!(
         passed, 0,

@@ -11,7 +11,8 @@ use prost_types::{DescriptorProto, FileDescriptorSet};
 use sieveflow::record::grid::{self, FluidFields};
 use sieveflow::record::metrics::decoded;
 use sieveflow::record::{sim_nanos, Recorder};
-use sieveflow::sim::{FrameSink, Simulation};
+use sieveflow::output::FrameSink;
+use sieveflow::sim::Simulation;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -325,7 +326,7 @@ fn check_common(r: &Read, case_path: &Path, status: &str) -> Vec<u64> {
             .scene
             .particles
             .iter()
-            .filter(|p| p.anchor.is_some())
+            .filter(|p| p.anchor().is_some())
             .count();
         assert_eq!(su.entities.len(), 1 + n_particles + anchors);
         let ids: Vec<&str> = su.entities.iter().map(|e| e.id.as_str()).collect();
@@ -344,8 +345,8 @@ fn check_common(r: &Read, case_path: &Path, status: &str) -> Vec<u64> {
             let spec = &stored.scene.particles[k];
             assert_eq!(p.id as usize, k);
             assert_eq!(p.kind, spec.kind.name());
-            assert_eq!(p.displacement.is_some(), spec.anchor.is_some());
-            if let (Some(a), Some(dx), Some(dy)) = (spec.anchor, p.dx, p.dy) {
+            assert_eq!(p.displacement.is_some(), spec.anchor().is_some());
+            if let (Some(a), Some(dx), Some(dy)) = (spec.anchor(), p.dx, p.dy) {
                 assert!((p.x - a[0] - dx).abs() < 1e-12 && (p.y - a[1] - dy).abs() < 1e-12);
             }
             // The disk of the scene sits where the metrics say.
@@ -535,7 +536,7 @@ fn set_overrides_are_stored_in_the_recording() {
     let toml = &r.metadata["sieveflow.case"]["case_toml"];
     let stored = sieveflow::case::load_str("stored", toml, &[]).unwrap();
     assert_eq!(stored.scene.end_time, 0.5);
-    assert_eq!(stored.scene.particles[0].spring.unwrap().stiffness, 2.5e4);
+    assert_eq!(stored.scene.particles[0].spring().unwrap().stiffness, 2.5e4);
     assert_eq!(r.topic("/scene").len(), 101);
 }
 
@@ -692,9 +693,9 @@ fn synthetic_fluid_recording(out: &Path, nx: usize, ny: usize) -> (f64, [Vec<f64
     let u = synthetic(nx, ny, h, |x, y| x + 2.0 * y);
     let v = synthetic(nx, ny, h, |x, y| -3.0 * x + y * y);
     let sim = Simulation::new(loaded.scene.clone());
-    let mut rec = Recorder::create(out, &loaded).unwrap();
+    let mut rec = Recorder::create(out, &loaded.path, &loaded.effective_toml).unwrap();
     let frame = sim.frame();
-    rec.frame(&sim, &frame);
+    rec.frame(&sim.view(), &frame);
     rec.log_fluid(
         frame.t,
         &FluidFields {

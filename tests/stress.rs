@@ -13,7 +13,7 @@
 mod common;
 
 use sieveflow::case::LoadedCase;
-use sieveflow::dem::Partner;
+use sieveflow::contact::Partner;
 use sieveflow::sim::{Simulation, Stop};
 
 /// What a run did, measured after every step.
@@ -65,7 +65,7 @@ impl Stats {
                 self.max_particle_speed = self
                     .max_particle_speed
                     .max((s[i].vx * s[i].vx + s[i].vy * s[i].vy).sqrt());
-                if let Some(a) = b.anchor(i) {
+                if let Some(a) = b.particles.props(i).anchor() {
                     let d = ((s[i].x - a[0]).powi(2) + (s[i].y - a[1]).powi(2)).sqrt();
                     self.max_displacement = self.max_displacement.max(d);
                 }
@@ -1086,7 +1086,7 @@ friction = 0.3
             eprintln!(
                 "t = {:.1} s: max speed over the last 0.5 s {window:.2} m/s, KE {:.3} J/m, light disk y {:.3} m, heavy ({:.3}, {:.3}) m",
                 sim.t,
-                f.kinetic_energy() + b.kinetic_energy(),
+                f.kinetic_energy() + b.particles.kinetic_energy(),
                 b.state(1).y,
                 b.state(0).x,
                 b.state(0).y

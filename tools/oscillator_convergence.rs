@@ -9,9 +9,10 @@
 //! frame every step. The table it prints is kept in docs/validation.md ("Section 3
 //! oscillator").
 
-use sieveflow::bodies::spring::damped_oscillator_exact;
+use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::case;
-use sieveflow::sim::{FrameSink, Simulation};
+use sieveflow::output::{FrameSink, View};
+use sieveflow::sim::Simulation;
 use sieveflow::summary::Frame;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -26,7 +27,7 @@ struct MaxError {
 }
 
 impl FrameSink for MaxError {
-    fn frame(&mut self, _sim: &Simulation, f: &Frame) {
+    fn frame(&mut self, _view: &View, f: &Frame) {
         let p = &f.particles[0];
         let r0 = self.start[0] - self.anchor[0];
         let ex = damped_oscillator_exact(r0, self.omega, self.zeta, f.t);
@@ -49,7 +50,7 @@ fn run(case_path: &Path, spring: &str, dt: f64) -> Result<Run, String> {
     ];
     let loaded = case::load(case_path, &sets).map_err(|e| e.to_string())?;
     let p = loaded.scene.particles[0].clone();
-    let (anchor, s) = (p.anchor.ok_or("no anchor")?, p.spring.ok_or("no spring")?);
+    let (anchor, s) = (p.anchor().ok_or("no anchor")?, p.spring().ok_or("no spring")?);
     let omega = (s.stiffness / p.mass()).sqrt();
     let zeta = s.damping / (2.0 * (s.stiffness * p.mass()).sqrt());
     let mut sink = MaxError {

@@ -14,8 +14,8 @@ use foxglove::messages::Grid;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use prost::Message;
-use sieveflow::bodies::spring::damped_oscillator_exact;
-use sieveflow::case::{Kind, Scene};
+use sieveflow::particles::spring::damped_oscillator_exact;
+use sieveflow::scene::{Kind, Scene};
 use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded::{self, Metrics};
 use std::collections::BTreeMap;
@@ -373,7 +373,7 @@ fn draw_snapshot(
         let Some(spec) = scene.particles.get(p.id as usize) else {
             continue;
         };
-        if let Some([ax, ay]) = spec.anchor {
+        if let Some([ax, ay]) = spec.anchor() {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(ax, ay), (p.x, p.y)],
@@ -405,7 +405,7 @@ fn draw_snapshot(
             .map_err(&e)?;
     }
     for spec in &scene.particles {
-        if let Some([ax, ay]) = spec.anchor {
+        if let Some([ax, ay]) = spec.anchor() {
             let r = (0.08 * spec.diameter).max(0.004 * w.max(h));
             chart
                 .draw_series(std::iter::once(Polygon::new(
@@ -441,7 +441,7 @@ fn oscillator(
         .particles
         .get(id)
         .ok_or_else(|| format!("the case has no particle {id}"))?;
-    let (Some(spring), Some(_)) = (spec.spring, spec.anchor) else {
+    let (Some(spring), Some(_)) = (spec.spring(), spec.anchor()) else {
         return Err(format!("particle {id} is not a trapping particle"));
     };
     if rec.scene.fluid.is_some() || rec.scene.gravity != [0.0, 0.0] {

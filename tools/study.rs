@@ -10,7 +10,7 @@
 //!     gate delay 0.175) and against the finest grid (the front x(t) up to t = 0.3 s, and the
 //!     liquid fraction at t = 0.3 s averaged onto the coarse grid), against wall time;
 //! (c) fig3 (`cases/fig3.toml`) at 32², 48², 64² (and 128² with `--fine`) with two time-step
-//!     settings, the defaults (`fluid.cfl` = `fluid::DEFAULT_CFL`, `time.max_dt` 1 ms) and half of both (the
+//!     settings, the defaults (`fluid.cfl` = `case::DEFAULT_CFL`, `time.max_dt` 1 ms) and half of both (the
 //!     step is the smaller of the two limits, so halving the CFL number alone would not
 //!     change it where max_dt rules), with each contact model, to t = 0.35 s: the particle
 //!     positions against the finest grid at the half step (of the same model), and the
@@ -25,7 +25,7 @@
 //! time, log–log, one panel per study, into a PNG (default `out/study.png`).
 
 use plotters::prelude::*;
-use sieveflow::bodies::spring::damped_oscillator_exact;
+use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::case::{self, LoadedCase};
 use sieveflow::sim::Simulation;
 use sieveflow::validation::{martin_moyce_front_error, GATE_DELAY_T};
@@ -53,7 +53,7 @@ struct Point {
 fn oscillator(name: &str, dt: f64) -> (f64, f64, u64) {
     let c = load(name, &[format!("time.max_dt={dt:e}")]);
     let p = c.scene.particles[0].clone();
-    let (a, s) = (p.anchor.unwrap(), p.spring.unwrap());
+    let (a, s) = (p.anchor().unwrap(), p.spring().unwrap());
     let omega = (s.stiffness / p.mass()).sqrt();
     let zeta = s.damping / (2.0 * (s.stiffness * p.mass()).sqrt());
     let r0 = p.center[0] - a[0];
@@ -234,7 +234,7 @@ struct Fig3Run {
 /// (CFL number, max_dt [s]) of a time-step setting: the defaults, or half of both.
 fn step_setting(setting: &str) -> (f64, f64) {
     let (cfl, dt) = (
-        sieveflow::fluid::DEFAULT_CFL,
+        sieveflow::case::DEFAULT_CFL,
         sieveflow::case::DEFAULT_MAX_DT,
     );
     match setting {

@@ -7,7 +7,7 @@ pub mod dem;
 pub mod rapier;
 
 use crate::particles::{BodyState, Particles};
-use crate::scene::{ContactModel, ContactParams, Particle};
+use crate::scene::{ContactModel, ContactParams, Particle, Scene};
 
 /// What disk `i` touches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,6 +59,11 @@ pub struct Bodies {
 }
 
 impl Bodies {
+    /// The scene's particles with its contact model.
+    pub fn from_scene(scene: &Scene) -> Self {
+        Self::new(&scene.particles, &scene.contact, scene.size, scene.gravity)
+    }
+
     pub fn new(
         particles: &[Particle],
         contact: &ContactParams,

@@ -49,15 +49,6 @@ pub struct RecordOptions {
     pub live: Option<String>,
 }
 
-/// The case as the recording stores it (the `sieveflow.case` metadata record).
-#[derive(Debug, Clone)]
-pub struct CaseText {
-    /// The case file's path.
-    pub path: String,
-    /// The effective case (file + `--set` overrides) as TOML.
-    pub toml: String,
-}
-
 /// How the run ended, stored as the `sieveflow.run` metadata record.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -100,13 +91,16 @@ pub fn sim_nanos(t: f64) -> u64 {
 }
 
 impl Recorder {
-    pub fn create(path: &Path, case: &CaseText) -> Result<Recorder, String> {
-        Self::create_with(path, case, &RecordOptions::default())
+    /// A recording at `path` of the case file `case_path`, whose effective TOML (file and
+    /// `--set` overrides) is `case_toml` (stored as the `sieveflow.case` metadata).
+    pub fn create(path: &Path, case_path: &str, case_toml: &str) -> Result<Recorder, String> {
+        Self::create_with(path, case_path, case_toml, &RecordOptions::default())
     }
 
     pub fn create_with(
         path: &Path,
-        case: &CaseText,
+        case_path: &str,
+        case_toml: &str,
         options: &RecordOptions,
     ) -> Result<Recorder, String> {
         let started = Instant::now();
@@ -130,8 +124,8 @@ impl Recorder {
             .create_new_buffered_file(&tmp_path)
             .map_err(|e| format!("cannot create {}: {e}", tmp_path.display()))?;
         let mut meta = BTreeMap::new();
-        meta.insert("case_path".to_string(), case.path.clone());
-        meta.insert("case_toml".to_string(), case.toml.clone());
+        meta.insert("case_path".to_string(), case_path.to_string());
+        meta.insert("case_toml".to_string(), case_toml.to_string());
         meta.insert(
             "sieveflow_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),

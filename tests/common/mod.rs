@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use sieveflow::case::{self, LoadedCase};
-use sieveflow::sim::{FrameSink, Simulation, Stop};
+use sieveflow::output::{FrameSink, View};
+use sieveflow::sim::{Simulation, Stop};
 use sieveflow::summary::Frame;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -26,7 +27,7 @@ pub fn load_text(text: &str, sets: &[&str]) -> LoadedCase {
 pub struct Frames(pub Vec<Frame>);
 
 impl FrameSink for Frames {
-    fn frame(&mut self, _sim: &Simulation, f: &Frame) {
+    fn frame(&mut self, _view: &View, f: &Frame) {
         self.0.push(f.clone());
     }
 }
