@@ -126,9 +126,15 @@ pub fn scene_update(view: &View, frame: &Frame, departed: &[usize]) -> SceneUpda
             entities.push(a);
         }
     }
+    let tethered = |id: usize| {
+        store.is_some_and(|s| s.records().get(id).is_some_and(|r| r.props.tether.is_some()))
+    };
     let deletions = departed
         .iter()
-        .flat_map(|id| [format!("particle/{id}"), format!("spring/{id}")])
+        .flat_map(|&id| {
+            let spring = tethered(id).then(|| format!("spring/{id}"));
+            std::iter::once(format!("particle/{id}")).chain(spring)
+        })
         .map(|id| SceneEntityDeletion {
             timestamp: Some(timestamp(frame.t)),
             r#type: 0, // MATCHING_ID

@@ -40,3 +40,11 @@ pub fn run(loaded: &LoadedCase) -> (Simulation, Vec<Frame>) {
     r.unwrap_or_else(|e| panic!("run stopped: {e:?}"));
     (sim, frames.0)
 }
+
+/// An empty folder of its own for one test's outputs.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
