@@ -140,6 +140,7 @@ fn graph() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
         }
         g.insert(me, targets);
     }
+    g
 }
 
 #[test]
