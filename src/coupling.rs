@@ -10,7 +10,7 @@
 //!   disk covers, before the projection, with (v, ω) the disk's free motion over the step
 //!   (gravity and its spring, no fluid force): the projection then treats the solid as a
 //!   heavy fluid moving with the body, its pressure gives Eq. 4, and the field it leaves
-//!   is divergence-free, so φ is always advected by a solenoidal velocity (method.md,
+//!   is divergence-free, so φ is always advected by a solenoidal velocity (docs/method.md,
 //!   steps 3–7, with step 6 moved ahead of the projection: one pressure solve per step).
 
 use crate::contact::Bodies;
@@ -89,7 +89,7 @@ impl Coupling {
         }
     }
 
-    /// α of every cell and face from the disks' current positions (method.md, step 1–2).
+    /// α of every cell and face from the disks' current positions (docs/method.md, step 1–2).
     pub fn rasterize(&mut self, bodies: &Bodies, fluid: &mut Fluid) {
         let g = *fluid.grid();
         let (nx, ny, h) = (g.nx, g.ny, g.h);
@@ -209,7 +209,7 @@ impl Coupling {
         }
     }
 
-    /// u* ← (1 − α_f) u* + α_f u_rigid on the faces each disk covers (method.md, step 6),
+    /// u* ← (1 − α_f) u* + α_f u_rigid on the faces each disk covers (docs/method.md, step 6),
     /// u_rigid from the disk's free-motion velocity at the end of the step
     /// (`Bodies::free_velocity`). Called between the prediction and the projection: the
     /// projection then adds to the solid the same pressure acceleration Eq. 4 gives the

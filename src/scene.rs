@@ -122,7 +122,7 @@ impl ContactModel {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SpringIntegrator {
     /// RK4 over each step (with gravity and the fluid force), handed to rapier as its
-    /// end-of-step velocity and start position (docs/method.md, departures).
+    /// end-of-step velocity and start position (docs/method.md, "Eq. 7 integrated by RK4 over each step, handed to rapier").
     Exact,
     /// rapier's `SpringJoint`, first order; kept as the measured baseline.
     RapierJoint,

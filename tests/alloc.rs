@@ -1,4 +1,4 @@
-//! No allocation inside the time step after the first (issue 7): a counting global
+//! No allocation inside the time step after the first: a counting global
 //! allocator, the scenes run a few steps to warm up, then the allocations of N further
 //! `Simulation::step` calls are counted. Allocations are counted per thread, on the test's
 //! own thread only (the harness and the other tests running beside it are left out).

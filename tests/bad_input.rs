@@ -1,4 +1,4 @@
-//! Bad input (issue 2, §7), through the binary: exit code 2, a message naming the key or
+//! Bad input, through the binary: exit code 2, a message naming the key or
 //! the line and saying what would be valid, no panic, and no output file. Then a property
 //! test: no case text and no `--set` value makes `case::load_str` panic.
 

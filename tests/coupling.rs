@@ -1,4 +1,4 @@
-//! Particles in the flow (issue 4): the physics a user checks first. Set-ups and tolerances
+//! Particles in the flow: the physics a user checks first. Set-ups and tolerances
 //! are argued in docs/validation.md ("Particles in the flow").
 
 mod common;

@@ -1,6 +1,6 @@
 //! The two contact models, rapier2d and the in-house Cundall–Strack DEM (`src/contact/dem.rs`),
 //! against each other and against theory, on the Chung & Ooi (2011) particle-level
-//! benchmarks that apply in 2D (references.md §5), plus the Section 3 oscillator, resting
+//! benchmarks that apply in 2D, plus the Section 3 oscillator, resting
 //! stacks and piles, and a small granular column collapse.
 //!
 //! Every test says what it compares, what the model difference is and why the tolerance

@@ -22,7 +22,7 @@ fn load(name: &str, sets: &[String]) -> LoadedCase {
     case::load(&case_path(name), sets).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// r(t) = r(0) e^(−ζωt) [cos(ω_d t) + ζ/√(1−ζ²) sin(ω_d t)] (method.md), written out here
+/// r(t) = r(0) e^(−ζωt) [cos(ω_d t) + ζ/√(1−ζ²) sin(ω_d t)] (docs/method.md), written out here
 /// rather than taken from the library, so the test does not check the code against itself.
 fn exact(r0: f64, omega: f64, zeta: f64, t: f64) -> f64 {
     let wd = omega * (1.0 - zeta * zeta).sqrt();

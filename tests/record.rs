@@ -1,4 +1,4 @@
-//! The recording (issue 6), read back with the `mcap` crate's reader, never the writer's state:
+//! The recording, read back with the `mcap` crate's reader, never the writer's state:
 //! every message decoded against the schema stored in the file, counts, times, field sizes;
 //! a valid, finished file after a normal end, a failure and Ctrl-C (SIGINT); reruns that
 //! overwrite; the fluid grids on synthetic fields; the picture tool; and Foxglove's own

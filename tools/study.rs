@@ -1,4 +1,4 @@
-//! Run time against error (issue 7): the settings a case can be run at, what each costs and
+//! Run time against error: the settings a case can be run at, what each costs and
 //! how far it lands from a reference.
 //!
 //!   cargo run --release --bin study -- [--only osc|dam|fig3|skip] [--fine] [--png FILE]

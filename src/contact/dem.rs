@@ -506,7 +506,7 @@ mod tests {
 
     #[test]
     fn zeta_and_restitution_are_inverse_and_match_the_reference_table() {
-        // references.md §5: e → ζ
+        // e → ζ of the linear spring–dashpot, as tabulated by Chung & Ooi (2011)
         for (e, z) in [(0.1, 0.5912), (0.5, 0.2155), (0.9, 0.0335)] {
             assert!((zeta_from_restitution(e) - z).abs() < 1e-4);
             assert!((restitution_from_zeta(zeta_from_restitution(e)) - e).abs() < 1e-12);

@@ -32,12 +32,10 @@ use super::grid::Grid;
 use super::vof::Vof;
 
 /// minmod limiter ψ(r) = max(0, min(1, r)), the most dissipative second-order TVD limiter.
-/// Chosen over van Leer's (r + |r|)/(1 + |r|) by measurement (docs/performance.md, third
-/// session): inside the gas, at the scale of the grid, the shear layers beside fast liquid
-/// are unresolved, and the sharper limiter fed them. Dam break 128² to t = 1 s: largest gas
-/// speed 19.4 → 11.2 m/s, 2523 → 2198 steps; 256²: 38.0 → 33.7 m/s; front error against
-/// Martin & Moyce 0.0283/0.0461 → 0.0268/0.0451 at 64²/128²; the price, 128² against 256²
-/// at t = 0.3 s: φ 0.0019 → 0.0024, front 0.0161 → 0.0178 a.
+/// Chosen over van Leer's (r + |r|)/(1 + |r|) because inside the gas, at the scale of the
+/// grid, the shear layers beside fast liquid are unresolved and the sharper limiter feeds
+/// them (docs/method.md, "Momentum advection": the measured gas speeds, steps and front
+/// errors with each limiter).
 #[inline]
 fn minmod(r: f64) -> f64 {
     r.clamp(0.0, 1.0)
@@ -51,11 +49,9 @@ fn minmod(r: f64) -> f64 {
 /// entering a gas CV). So the face value is second order (minmod) only where both control
 /// volumes are single-phase, their densities within `SINGLE_PHASE` (as a fraction of φ) of
 /// ρ_g or ρ_l, and first-order upwind (a convex, bounded update) in the interface band.
-/// Measured (second session, van Leer), dam break 128² to t = 1 s: with a density-ratio
-/// switch at 1.5 instead (which let CVs with φ up to 5·10⁻⁴ of liquid, or liquid CVs with
-/// φ > 0.67, take the second-order value), a sustained gas wall jet at 11–13 m/s ran along
-/// the walls ahead of the thin run-up sheet (t = 0.40–0.65 s) and the largest speed reached
-/// 25.6 m/s; with this test the gas there moves at the liquid's ≈ 7 m/s.
+/// A looser switch (a density ratio of 1.5, which let CVs with φ up to 5·10⁻⁴ of liquid take
+/// the second-order value) fed a gas wall jet at 11–13 m/s ahead of the dam break's run-up
+/// sheet; with this one the gas there moves at the liquid's ≈ 7 m/s.
 const SINGLE_PHASE: f64 = 1e-6;
 
 /// Face value between `up` and `down` (flow from up to down), `far` one further upwind;

@@ -31,7 +31,7 @@ pub struct Fluid {
     p: Vec<f64>,
     rho: Vec<f64>,
     rho_old: Vec<f64>,
-    /// Mixture density with the solids, ρ = Σ α_k σ_k + (1 − α) ρ_fluid (method.md, step 2).
+    /// Mixture density with the solids, ρ = Σ α_k σ_k + (1 − α) ρ_fluid (docs/method.md, step 2).
     rho_mix: Vec<f64>,
     /// Solid fraction α and solid mass density Σ α_k σ_k of every cell (coupling.rs).
     solid: Vec<f64>,
