@@ -439,7 +439,7 @@ fn check_rk4_substeps(particles: &[Particle], max_dt: f64) -> Result<(), CaseErr
             continue;
         };
         let needed = rk4_substeps_needed(s, p.mass(), max_dt);
-        if !(needed <= MAX_RK4_SUBSTEPS as f64) {
+        if needed.is_nan() || needed > MAX_RK4_SUBSTEPS as f64 {
             let dt_max = max_dt * MAX_RK4_SUBSTEPS as f64 / needed;
             return Err(CaseError::invalid(
                 "time.max_dt",

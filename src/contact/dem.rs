@@ -517,6 +517,6 @@ mod tests {
     fn max_overlap_reduces_to_v_over_omega_without_damping() {
         let (k, m, v) = (1.0e6, 2.0, 1.5);
         let d = max_overlap(k, m, 1e-9, v);
-        assert!((d - v / (k / m as f64).sqrt()).abs() < 1e-6 * d);
+        assert!((d - v / (k / m).sqrt()).abs() < 1e-6 * d);
     }
 }
