@@ -25,6 +25,16 @@ pub struct Scene {
     pub fluid: Option<FluidParams>,
 }
 
+impl Scene {
+    /// Which sides stop particles (all four without a fluid): an open side lets them out.
+    pub fn particle_walls(&self) -> [bool; 4] {
+        match &self.fluid {
+            Some(f) => f.boundaries.map(|b| !b.is_open()),
+            None => [true; 4],
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     /// Tied to a fixed anchor by an Eq. 7 spring–dashpot.
@@ -172,6 +182,52 @@ pub struct FluidParams {
     pub liquid_boxes: Vec<Rect>,
     /// Relative residual of the pressure solve.
     pub pressure_tolerance: f64,
+    /// What each side of the box is, by [`Side`] index.
+    pub boundaries: [SideCondition; 4],
+}
+
+/// The four sides of the box, in the order of the contact models' walls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Bottom = 0,
+    Top = 1,
+    Left = 2,
+    Right = 3,
+}
+
+impl Side {
+    pub const ALL: [Side; 4] = [Side::Bottom, Side::Top, Side::Left, Side::Right];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Bottom => "bottom",
+            Side::Top => "top",
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+}
+
+/// One side of the box, for the fluid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SideCondition {
+    /// Closed (its slip from `FluidParams::walls`).
+    Wall,
+    /// Liquid enters at `velocity` [m/s] normal to the side through `span` [m, along the
+    /// side from its lower or left end]; the rest of the side is a wall.
+    Inflow { velocity: f64, span: [f64; 2] },
+    /// Open to the atmosphere: gauge pressure 0, zero normal derivative of the velocity.
+    Open,
+    /// Open onto a still reservoir whose surface stands at `level` [m]: hydrostatic
+    /// pressure ρ_l |g_y| (level − y) below it, 0 above (left and right sides).
+    Reservoir { level: f64 },
+}
+
+impl SideCondition {
+    /// Particles pass it (and leave the run).
+    pub fn is_open(&self) -> bool {
+        matches!(self, SideCondition::Open | SideCondition::Reservoir { .. })
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@ use super::schema::{self, CaseFile, FluidSpec, KindDefaults, ParticleSpec};
 use super::CaseError;
 use crate::scene::{
     ContactModel, ContactParams, DemParams, FluidParams, Kind, Particle, Phase, RapierParams,
-    Rect, Scene, Spring, SpringIntegrator, Tether, Walls,
+    Rect, Scene, Side, SideCondition, Spring, SpringIntegrator, Tether, Walls,
 };
 
 /// Largest number of output frames a case may ask for (they are all held for the summary).
@@ -148,7 +148,7 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
     }
 
     let fluid = match &file.fluid {
-        Some(f) => Some(resolve_fluid(f, size)?),
+        Some(f) => Some(resolve_fluid(f, size, max_dt)?),
         None => None,
     };
     let c = &file.contact;
@@ -511,7 +511,122 @@ pub const DEFAULT_CFL: f64 = 0.5;
 /// Default relative tolerance of the pressure solve (docs/performance.md).
 pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 3e-8;
 
-fn resolve_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<FluidParams, CaseError> {
+/// The four sides, in [`Side`] order; an inflow must not need a step below `max_dt` on its
+/// own (its CFL number `velocity · max_dt / h` at most `cfl`).
+fn resolve_boundaries(
+    b: &schema::BoundariesSpec,
+    size: [f64; 2],
+    h: f64,
+    cfl: f64,
+    max_dt: f64,
+) -> Result<[SideCondition; 4], CaseError> {
+    let mut out = [SideCondition::Wall; 4];
+    for side in Side::ALL {
+        let spec = match side {
+            Side::Bottom => &b.bottom,
+            Side::Top => &b.top,
+            Side::Left => &b.left,
+            Side::Right => &b.right,
+        };
+        let Some(s) = spec else { continue };
+        let key = |k: &str| format!("fluid.boundaries.{}.{k}", side.name());
+        let length = match side {
+            Side::Bottom | Side::Top => size[0],
+            Side::Left | Side::Right => size[1],
+        };
+        let refuse = |k: &str, kind: &str, takes: &str| {
+            Err(CaseError::invalid(
+                &key(k),
+                format!("a side of kind \"{kind}\" takes no `{k}` ({takes})"),
+            ))
+        };
+        out[side as usize] = match s.kind {
+            schema::SideKind::Wall => {
+                for (k, given) in [
+                    ("velocity", s.velocity.is_some()),
+                    ("span", s.span.is_some()),
+                    ("level", s.level.is_some()),
+                ] {
+                    if given {
+                        return refuse(k, "wall", "a wall takes only `kind`");
+                    }
+                }
+                SideCondition::Wall
+            }
+            schema::SideKind::Inflow => {
+                if s.level.is_some() {
+                    return refuse("level", "inflow", "an inflow takes `velocity` and `span`");
+                }
+                let Some(velocity) = s.velocity else {
+                    return Err(CaseError::invalid(
+                        &key("velocity"),
+                        "missing: an inflow needs its speed into the box [m/s], a finite number > 0".into(),
+                    ));
+                };
+                positive(&key("velocity"), velocity)?;
+                let largest = cfl * h / max_dt;
+                if velocity > largest {
+                    return Err(CaseError::invalid(
+                        &key("velocity"),
+                        format!(
+                            "{velocity} m/s alone breaks the CFL limit at time.max_dt = {max_dt} s \
+                             (cells of {h:.4e} m, fluid.cfl = {cfl}): give at most {largest:.4e} m/s, \
+                             or time.max_dt <= {:.4e} s",
+                            cfl * h / velocity
+                        ),
+                    ));
+                }
+                let span = s.span.unwrap_or([0.0, length]);
+                let span = finite2(&key("span"), span)?;
+                if !(0.0 <= span[0] && span[0] < span[1] && span[1] <= length) {
+                    return Err(CaseError::invalid(
+                        &key("span"),
+                        format!(
+                            "must be [from, to] with 0 <= from < to <= {length} m (the side's length), got {span:?}"
+                        ),
+                    ));
+                }
+                if span[1] - span[0] < h {
+                    return Err(CaseError::invalid(
+                        &key("span"),
+                        format!(
+                            "{span:?} is narrower than one cell ({h:.4e} m): no face would let liquid in"
+                        ),
+                    ));
+                }
+                SideCondition::Inflow { velocity, span }
+            }
+            schema::SideKind::Open => {
+                for (k, given) in [("velocity", s.velocity.is_some()), ("span", s.span.is_some())] {
+                    if given {
+                        return refuse(k, "open", "an open side takes only `level`, on the left or right");
+                    }
+                }
+                match s.level {
+                    None => SideCondition::Open,
+                    Some(level) => {
+                        if matches!(side, Side::Bottom | Side::Top) {
+                            return Err(CaseError::invalid(
+                                &key("level"),
+                                "a reservoir level applies to the left or right side only".into(),
+                            ));
+                        }
+                        if !(level.is_finite() && level > 0.0 && level < size[1]) {
+                            return Err(CaseError::invalid(
+                                &key("level"),
+                                format!("must lie in (0, {}) m, inside the box's height (got {level})", size[1]),
+                            ));
+                        }
+                        SideCondition::Reservoir { level }
+                    }
+                }
+            }
+        };
+    }
+    Ok(out)
+}
+
+fn resolve_fluid(f: &FluidSpec, size: [f64; 2], max_dt: f64) -> Result<FluidParams, CaseError> {
     let [nx, ny] = f.cells;
     if !(4..=8192).contains(&nx) || !(4..=8192).contains(&ny) {
         return Err(CaseError::invalid(
@@ -570,6 +685,8 @@ fn resolve_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<FluidParams, CaseError
             max: b.max,
         });
     }
+    let cfl = f.cfl.unwrap_or(DEFAULT_CFL);
+    let boundaries = resolve_boundaries(&f.boundaries, size, hx, cfl, max_dt)?;
     let phase = |p: &schema::PhaseSpec| Phase {
         density: p.density,
         viscosity: p.viscosity,
@@ -580,10 +697,11 @@ fn resolve_fluid(f: &FluidSpec, size: [f64; 2]) -> Result<FluidParams, CaseError
             schema::Walls::FreeSlip => Walls::FreeSlip,
             schema::Walls::NoSlip => Walls::NoSlip,
         },
-        cfl: f.cfl.unwrap_or(DEFAULT_CFL),
+        cfl,
         liquid: phase(&f.liquid),
         gas: phase(&f.gas),
         liquid_boxes,
         pressure_tolerance: f.pressure_tolerance.unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
+        boundaries,
     })
 }

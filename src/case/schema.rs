@@ -254,4 +254,37 @@ pub struct FluidSpec {
     /// Relative residual of the pressure solve.
     #[serde(default)]
     pub pressure_tolerance: Option<f64>,
+    /// What each side is; a side not named stays a wall.
+    #[serde(default)]
+    pub boundaries: BoundariesSpec,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundariesSpec {
+    pub left: Option<SideSpec>,
+    pub right: Option<SideSpec>,
+    pub top: Option<SideSpec>,
+    pub bottom: Option<SideSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SideKind {
+    Wall,
+    Inflow,
+    Open,
+}
+
+/// One side: `kind`, and the keys that kind takes (checked in `resolve`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SideSpec {
+    pub kind: SideKind,
+    /// inflow: the speed into the box [m/s].
+    pub velocity: Option<f64>,
+    /// inflow: [from, to] along the side from its lower or left end [m].
+    pub span: Option<[f64; 2]>,
+    /// open, left or right side: the surface of the still reservoir outside [m].
+    pub level: Option<f64>,
 }

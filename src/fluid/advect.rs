@@ -28,8 +28,10 @@
 //! start (a one-dimensional geometric flux, bounded by W&Y's per-direction CFL ≤ ½): the
 //! same runs stay at the surge's 3.4 m/s.
 
+use super::boundary::{Boundary, SideKind};
 use super::grid::Grid;
 use super::vof::Vof;
+use crate::scene::Side;
 
 /// minmod limiter ψ(r) = max(0, min(1, r)), the most dissipative second-order TVD limiter.
 /// Chosen over van Leer's (r + |r|)/(1 + |r|) because inside the gas, at the scale of the
@@ -140,6 +142,7 @@ impl Momentum {
         rho_liquid: f64,
         rho_gas: f64,
         dt: f64,
+        boundary: Option<&Boundary>,
     ) {
         let k = dt / g.h;
         let band = SINGLE_PHASE * (rho_liquid - rho_gas);
@@ -156,18 +159,23 @@ impl Momentum {
             *r = rho_gas + (rho_liquid - rho_gas) * f;
         }
         let rho_mid = std::mem::take(&mut self.rho_mid);
+        // The tangential momentum carried through each side's faces: none on a wall (no
+        // mass crosses), zero tangential velocity at an inflow, the value inside at an
+        // open side.
+        let sides = boundary.map(|b| Side::ALL.map(|s| b.kind(s)));
         if vof.last_x_first {
-            self.sweep_x(g, u, v, rho_old, &rho_mid, pure);
-            self.sweep_y(g, u, v, &rho_mid, rho_new, pure);
+            self.sweep_x(g, u, v, rho_old, &rho_mid, pure, sides);
+            self.sweep_y(g, u, v, &rho_mid, rho_new, pure, sides);
         } else {
-            self.sweep_y(g, u, v, rho_old, &rho_mid, pure);
-            self.sweep_x(g, u, v, &rho_mid, rho_new, pure);
+            self.sweep_y(g, u, v, rho_old, &rho_mid, pure, sides);
+            self.sweep_x(g, u, v, &rho_mid, rho_new, pure, sides);
         }
         self.rho_mid = rho_mid;
     }
 
     /// The x-sweep: the x-fluxes of the u- and v-control volumes, their masses going from
     /// `rho_b` (cells before the VOF's x-sweep) to `rho_a` (after it).
+    #[allow(clippy::too_many_arguments)]
     fn sweep_x(
         &mut self,
         g: &Grid,
@@ -176,6 +184,7 @@ impl Momentum {
         rho_b: &[f64],
         rho_a: &[f64],
         pure: (f64, f64),
+        sides: Option<[SideKind; 4]>,
     ) {
         let (nx, ny) = (g.nx, g.ny);
         let stride = nx + 1;
@@ -242,6 +251,20 @@ impl Momentum {
                 flux[col] = m * val;
                 mass[col] = m;
             }
+            if let Some(kinds) = sides {
+                for (col, side, inside) in [(0, Side::Left, 0), (nx, Side::Right, nx - 1)] {
+                    if kinds[side as usize] == SideKind::Wall {
+                        continue;
+                    }
+                    let m = 0.5 * (m_s[col] + m_n[col]);
+                    let val = match kinds[side as usize] {
+                        SideKind::Inflow => 0.0,
+                        _ => v_row[inside],
+                    };
+                    flux[col] = m * val;
+                    mass[col] = m;
+                }
+            }
         }
         for j in 1..ny {
             for i in 0..nx {
@@ -257,6 +280,7 @@ impl Momentum {
 
     /// The y-sweep: the y-fluxes of the u- and v-control volumes, their masses going from
     /// `rho_b` (cells before the VOF's y-sweep) to `rho_a` (after it).
+    #[allow(clippy::too_many_arguments)]
     fn sweep_y(
         &mut self,
         g: &Grid,
@@ -265,9 +289,28 @@ impl Momentum {
         rho_b: &[f64],
         rho_a: &[f64],
         pure: (f64, f64),
+        sides: Option<[SideKind; 4]>,
     ) {
         let (nx, ny) = (g.nx, g.ny);
         let stride = nx + 1;
+        if let Some(kinds) = sides {
+            for (row, side, inside) in [(0, Side::Bottom, 0), (ny, Side::Top, ny - 1)] {
+                if kinds[side as usize] == SideKind::Wall {
+                    continue;
+                }
+                let m_row = &self.mass_y[row * nx..(row + 1) * nx];
+                let u_in = &u[inside * (nx + 1)..(inside + 1) * (nx + 1)];
+                for i in 1..nx {
+                    let m = 0.5 * (m_row[i - 1] + m_row[i]);
+                    let val = match kinds[side as usize] {
+                        SideKind::Inflow => 0.0,
+                        _ => u_in[i],
+                    };
+                    self.flux_b[row * stride + i] = m * val;
+                    self.mass_b[row * stride + i] = m;
+                }
+            }
+        }
         // u control volumes: fluxes at the corners (i, row); zero on the floor and lid.
         for row in 1..ny {
             let u_row = |b: usize| &u[b * (nx + 1)..(b + 1) * (nx + 1)];

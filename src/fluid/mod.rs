@@ -8,6 +8,7 @@
 //!   4. projection ∇·((1/ρ)∇p) = ∇·u*/Δt and u = u* − Δt ∇p/ρ (pressure.rs), Eq. 1
 
 pub mod advect;
+pub mod boundary;
 mod diagnostics;
 pub mod grid;
 mod init;
@@ -15,7 +16,7 @@ pub mod pressure;
 pub mod viscous;
 pub mod vof;
 
-use crate::scene::FluidParams;
+use crate::scene::{FluidParams, Side};
 pub use grid::Grid;
 
 #[derive(Clone)]
@@ -46,6 +47,11 @@ pub struct Fluid {
     momentum: advect::Momentum,
     viscous: Option<viscous::Viscous>,
     pressure: pressure::Pressure,
+    /// The sides that are not walls; `None` in a closed box.
+    boundary: Option<boundary::Boundary>,
+    /// Liquid volume that entered and left through the sides since t = 0 [m² per unit depth].
+    pub liquid_in: f64,
+    pub liquid_out: f64,
     initial_volume: f64,
     /// Wall time spent per phase [s]: VOF, momentum advection, gravity + viscosity, pressure.
     pub phase_seconds: [f64; 4],
@@ -60,8 +66,12 @@ impl Fluid {
             h: size[0] / nx as f64,
         };
         let phi = init::liquid_fraction(&grid, &spec.liquid_boxes);
+        let sides =
+            boundary::Boundary::new(&grid, &spec.boundaries, spec.liquid.density, gravity);
+        let kinds = crate::scene::Side::ALL.map(|s| sides.kind(s));
+        let boundary = (!sides.is_closed()).then_some(sides);
         let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0)
-            .then(|| viscous::Viscous::new(&grid, spec.walls, spec.liquid, spec.gas));
+            .then(|| viscous::Viscous::new(&grid, spec.walls, kinds, spec.liquid, spec.gas));
         let mut fluid = Fluid {
             grid,
             rho_liquid: spec.liquid.density,
@@ -85,12 +95,32 @@ impl Fluid {
             momentum: advect::Momentum::new(&grid),
             viscous,
             pressure: pressure::Pressure::new(nx, ny, spec.pressure_tolerance),
+            boundary,
+            liquid_in: 0.0,
+            liquid_out: 0.0,
             initial_volume: 0.0,
             phase_seconds: [0.0; 4],
         };
         fluid.update_density();
         fluid.initial_volume = fluid.liquid_volume();
+        if fluid.boundary.is_some() {
+            // The inflow starts at t = 0: the initial field is its divergence-free
+            // extension (a projection; the pressure it leaves is not a physical one).
+            if let Some(b) = &fluid.boundary {
+                b.set_normal_velocities(&grid, &mut fluid.u, &mut fluid.v);
+            }
+            fluid.project(1.0);
+            fluid.p.fill(0.0);
+            fluid.accel_x.fill(0.0);
+            fluid.accel_y.fill(0.0);
+            fluid.phase_seconds = [0.0; 4];
+        }
         fluid
+    }
+
+    /// The sides' conditions (`None`: a closed box).
+    pub fn boundary(&self) -> Option<&boundary::Boundary> {
+        self.boundary.as_ref()
     }
 
     pub fn grid(&self) -> &Grid {
@@ -212,7 +242,11 @@ impl Fluid {
         let g = self.grid;
         let t0 = std::time::Instant::now();
         self.rho_old.copy_from_slice(&self.rho);
-        self.vof.advect(&g, &mut self.phi, &self.u, &self.v, dt); // 1. Eq. 3
+        let boundary = self.boundary.as_ref();
+        self.vof
+            .advect(&g, &mut self.phi, &self.u, &self.v, dt, boundary); // 1. Eq. 3
+        self.liquid_in += self.vof.entered * g.cell_area();
+        self.liquid_out += self.vof.left * g.cell_area();
         self.update_density();
         let t1 = std::time::Instant::now();
         self.momentum.advect(
@@ -225,11 +259,15 @@ impl Fluid {
             self.rho_liquid,
             self.rho_gas,
             dt,
+            self.boundary.as_ref(),
         ); // 2.
         let t2 = std::time::Instant::now();
         self.add_gravity(dt); // 3.
         if let Some(visc) = &mut self.viscous {
             visc.apply(&g, &mut self.u, &mut self.v, &self.phi, &self.rho, dt);
+        }
+        if let Some(b) = &self.boundary {
+            b.set_normal_velocities(&g, &mut self.u, &mut self.v); // inflow; open: ∂u_n/∂n = 0
         }
         let t3 = std::time::Instant::now();
         for (acc, (a, b)) in self
@@ -275,6 +313,16 @@ impl Fluid {
             &self.rho
         };
         self.pressure.set_coefficients(rho);
+        if let Some(b) = &self.boundary {
+            for side in Side::ALL {
+                for (k, face) in b.faces(side).iter().enumerate() {
+                    if let boundary::Face::Open { .. } = face {
+                        let c = boundary::Boundary::cell(&g, side, k);
+                        self.pressure.set_boundary_face(side as usize, k, 2.0 / rho[c]);
+                    }
+                }
+            }
+        }
         self.pressure.update_hierarchy();
         // h²-scaled: Σ a_f (p_c − p_nb) = −h (net outflow of u*) / Δt
         let (nx, s) = (g.nx, g.h / dt);
@@ -287,6 +335,17 @@ impl Fluid {
             let rhs = &mut self.rhs[j * nx..(j + 1) * nx];
             for (((r, w), &south), &north) in rhs.iter_mut().zip(u.windows(2)).zip(vs).zip(vn) {
                 *r = -s * (w[1] - w[0] + north - south);
+            }
+        }
+        // an open face: the known p_b of the neighbour h/2 away, a_b (p_c − p_b)
+        if let Some(b) = &self.boundary {
+            for side in Side::ALL {
+                for (k, face) in b.faces(side).iter().enumerate() {
+                    if let boundary::Face::Open { pressure, .. } = *face {
+                        let c = boundary::Boundary::cell(&g, side, k);
+                        self.rhs[c] += self.pressure.boundary_face(side as usize, k) * pressure;
+                    }
+                }
             }
         }
         let p = &mut self.p;
@@ -314,6 +373,28 @@ impl Fluid {
                 let accel = -a * (n - s) * inv_h;
                 *v += dt * accel;
                 *acc = accel;
+            }
+        }
+        // open faces: u_b = u*_b − Δt a_b (∂p/∂n) with the one-sided (p_b − p_c)/(h/2)
+        if let Some(b) = &self.boundary {
+            for side in Side::ALL {
+                for (k, face) in b.faces(side).iter().enumerate() {
+                    let boundary::Face::Open { pressure, .. } = *face else {
+                        continue;
+                    };
+                    let c = boundary::Boundary::cell(&g, side, k);
+                    let (f, _) = boundary::Boundary::face_index(&g, side, k);
+                    let a = self.pressure.boundary_face(side as usize, k);
+                    // along +x (+y): (p_east − p_west)/h with the face's p_b on its side
+                    let dp = boundary::Boundary::outward(side) * (pressure - p[c]);
+                    let accel = -a * dp * inv_h;
+                    let (vel, acc) = match side {
+                        Side::Left | Side::Right => (&mut self.u, &mut self.accel_x),
+                        Side::Bottom | Side::Top => (&mut self.v, &mut self.accel_y),
+                    };
+                    vel[f] += dt * accel;
+                    acc[f] = accel;
+                }
             }
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();

@@ -1,6 +1,10 @@
 //! The pressure Poisson equation of the projection, ∇·((1/ρ)∇p) = ∇·u*/Δt, on the MAC
-//! grid with closed walls (homogeneous Neumann), solved by conjugate gradients
-//! preconditioned with one geometric multigrid V-cycle, warm-started from the last pressure.
+//! grid, solved by conjugate gradients preconditioned with one geometric multigrid V-cycle,
+//! warm-started from the last pressure. Walls and inflows are homogeneous Neumann (a zero
+//! face coefficient); an open face fixes p there (Dirichlet): its coefficient is that of a
+//! neighbour h/2 away, 2/ρ_cell, with the ghost at zero and the known pressure in the
+//! right-hand side. Without an open face the problem is pure Neumann and the mean of the
+//! right-hand side is removed.
 //!
 //! Discretisation (scaled by h², per cell i):  Σ_f a_f (p_i − p_nb) = −h Σ_f ±u*_f / Δt,
 //! a_f = 1/ρ_f at the face. With ρ_f the same face density the correction u = u* − Δt a_f
@@ -192,6 +196,8 @@ pub struct Pressure {
     q: Vec<f64>,
     /// Relative tolerance on ‖r‖₂/‖b‖₂.
     pub tolerance: f64,
+    /// Some boundary face has a fixed pressure (no null space to remove).
+    dirichlet: bool,
     pub last_iterations: usize,
     pub last_residual: f64,
 }
@@ -226,6 +232,7 @@ impl Pressure {
             d: vec![0.0; n],
             q: vec![0.0; n],
             tolerance,
+            dirichlet: false,
             last_iterations: 0,
             last_residual: 0.0,
         }
@@ -248,6 +255,37 @@ impl Pressure {
             for ((a, &s), &n) in a.iter_mut().zip(below).zip(above) {
                 *a = 2.0 / (s + n);
             }
+        }
+    }
+
+    /// Sets the coefficient of the boundary face `k` of side `side` (0 bottom, 1 top,
+    /// 2 left, 3 right; k along the side): 2/ρ of the cell inside for a fixed pressure
+    /// there, 0 for a wall or an inflow. A nonzero one makes the problem non-singular.
+    pub fn set_boundary_face(&mut self, side: usize, k: usize, a: f64) {
+        let (nx, ny) = (self.op.nx, self.op.ny);
+        let s = nx + 2;
+        let at = match side {
+            0 => padded(nx, k, 0) - s,
+            1 => padded(nx, k, ny - 1),
+            2 => padded(nx, 0, k) - 1,
+            _ => padded(nx, nx - 1, k),
+        };
+        match side {
+            0 | 1 => self.op.ay[at] = a,
+            _ => self.op.ax[at] = a,
+        }
+        self.dirichlet |= a != 0.0;
+    }
+
+    /// The coefficient of boundary face `k` of `side` (as in [`Self::set_boundary_face`]).
+    pub fn boundary_face(&self, side: usize, k: usize) -> f64 {
+        let (nx, ny) = (self.op.nx, self.op.ny);
+        let s = nx + 2;
+        match side {
+            0 => self.op.ay[padded(nx, k, 0) - s],
+            1 => self.op.ay[padded(nx, k, ny - 1)],
+            2 => self.op.ax[padded(nx, 0, k) - 1],
+            _ => self.op.ax[padded(nx, nx - 1, k)],
         }
     }
 
@@ -310,6 +348,17 @@ impl Pressure {
                     c.ay[cc] = 0.5 * (f.ay[f01] + f.ay[f11]);
                 }
             }
+            // The west and south boundary faces (the east and north ones are the last
+            // cells' own, above): the same mean, so a fixed pressure keeps its weight.
+            let (fs, cs) = (f.stride(), c.stride());
+            for j in 0..c.ny {
+                let (f0, f1, cc) = (f.at(0, 2 * j), f.at(0, 2 * j + 1), c.at(0, j));
+                c.ax[cc - 1] = 0.5 * (f.ax[f0 - 1] + f.ax[f1 - 1]);
+            }
+            for i in 0..c.nx {
+                let (f0, f1, cc) = (f.at(2 * i, 0), f.at(2 * i + 1, 0), c.at(i, 0));
+                c.ay[cc - cs] = 0.5 * (f.ay[f0 - fs] + f.ay[f1 - fs]);
+            }
             c.update_diag();
         }
     }
@@ -365,12 +414,16 @@ impl Pressure {
     }
 
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
-    /// The mean of rhs is removed first (closed box: compatibility).
+    /// Without a fixed-pressure face the mean of rhs is removed first (compatibility).
     /// The residual target is `tolerance × ‖rhs‖₂`. Returns the CG iterations.
     pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
         let (nx, ny) = (self.op.nx, self.op.ny);
         let s = nx + 2;
-        let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
+        let mean = if self.dirichlet {
+            0.0
+        } else {
+            rhs.iter().sum::<f64>() / rhs.len() as f64
+        };
         // Work in the padded layout: ghosts stay zero in every vector.
         let mut norm_b = 0.0;
         let mut rr = 0.0;

@@ -3,14 +3,18 @@
 //! a phase has μ > 0; an inviscid case never touches this file.
 //!
 //! Walls: "free-slip" sets the wall shear stress to zero; "no-slip" uses a ghost velocity
-//! −u across the wall (u = 0 on it).
+//! −u across the wall (u = 0 on it), as does an inflow for the tangential velocity; an open
+//! side has zero normal derivative.
 
+use super::boundary::SideKind;
 use super::grid::Grid;
-use crate::scene::{Phase, Walls};
+use crate::scene::{Phase, Side, Walls};
 
 #[derive(Clone)]
 pub struct Viscous {
     walls: Walls,
+    /// Each side's kind ([`Side`] order): walls, inflow or open.
+    sides: [SideKind; 4],
     /// μ of each phase [Pa s].
     mu_liquid: f64,
     mu_gas: f64,
@@ -23,9 +27,10 @@ pub struct Viscous {
 }
 
 impl Viscous {
-    pub fn new(g: &Grid, walls: Walls, liquid: Phase, gas: Phase) -> Self {
+    pub fn new(g: &Grid, walls: Walls, sides: [SideKind; 4], liquid: Phase, gas: Phase) -> Self {
         Viscous {
             walls,
+            sides,
             mu_liquid: liquid.viscosity,
             mu_gas: gas.viscosity,
             nu_max: (liquid.viscosity / liquid.density).max(gas.viscosity / gas.density),
@@ -48,45 +53,69 @@ impl Viscous {
 }
 
 /// Shear stress τ_xy at corner (i, j) (x = i h, y = j h), from μ of the cells around it.
-fn shear(walls: Walls, mu_cells: &[f64], g: &Grid, u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
-        let (nx, ny, h) = (g.nx, g.ny, g.h);
-        let on_wall = i == 0 || i == nx || j == 0 || j == ny;
-        if on_wall && walls == Walls::FreeSlip {
-            return 0.0;
+/// On a side: a free-slip wall carries none; a no-slip wall and an inflow hold the
+/// tangential velocity at 0 (ghost −u); an open side has no normal derivative of it.
+#[allow(clippy::too_many_arguments)]
+fn shear(
+    walls: Walls,
+    sides: &[SideKind; 4],
+    mu_cells: &[f64],
+    g: &Grid,
+    u: &[f64],
+    v: &[f64],
+    i: usize,
+    j: usize,
+) -> f64 {
+    let (nx, ny, h) = (g.nx, g.ny, g.h);
+    let side = if i == 0 {
+        Some(Side::Left)
+    } else if i == nx {
+        Some(Side::Right)
+    } else if j == 0 {
+        Some(Side::Bottom)
+    } else if j == ny {
+        Some(Side::Top)
+    } else {
+        None
+    };
+    let kind = |s: Side| sides[s as usize];
+    if side.is_some_and(|s| kind(s) == SideKind::Wall) && walls == Walls::FreeSlip {
+        return 0.0;
+    }
+    if (i == 0 || i == nx) && (j == 0 || j == ny) {
+        return 0.0; // box corner: no tangential velocity on either side
+    }
+    let mut mu_sum = 0.0;
+    let mut n = 0.0;
+    for (a, b) in [
+        (i.wrapping_sub(1), j.wrapping_sub(1)),
+        (i, j.wrapping_sub(1)),
+        (i.wrapping_sub(1), j),
+        (i, j),
+    ] {
+        if a < nx && b < ny {
+            mu_sum += mu_cells[g.c(a, b)];
+            n += 1.0;
         }
-        if (i == 0 || i == nx) && (j == 0 || j == ny) {
-            return 0.0; // box corner: no tangential velocity on either wall
-        }
-        let mut mu_sum = 0.0;
-        let mut n = 0.0;
-        for (a, b) in [
-            (i.wrapping_sub(1), j.wrapping_sub(1)),
-            (i, j.wrapping_sub(1)),
-            (i.wrapping_sub(1), j),
-            (i, j),
-        ] {
-            if a < nx && b < ny {
-                mu_sum += mu_cells[g.c(a, b)];
-                n += 1.0;
-            }
-        }
-        let mu = mu_sum / n;
-        // ∂u/∂y between u(i, j−1) and u(i, j); ∂v/∂x between v(i−1, j) and v(i, j)
-        let du_dy = if j == 0 {
-            2.0 * u[g.u(i, 0)] / h
-        } else if j == ny {
-            -2.0 * u[g.u(i, ny - 1)] / h
-        } else {
-            (u[g.u(i, j)] - u[g.u(i, j - 1)]) / h
-        };
-        let dv_dx = if i == 0 {
-            2.0 * v[g.v(0, j)] / h
-        } else if i == nx {
-            -2.0 * v[g.v(nx - 1, j)] / h
-        } else {
-            (v[g.v(i, j)] - v[g.v(i - 1, j)]) / h
-        };
-        mu * (du_dy + dv_dx)
+    }
+    let mu = mu_sum / n;
+    let open = |s: Side| kind(s) == SideKind::Open;
+    // ∂u/∂y between u(i, j−1) and u(i, j); ∂v/∂x between v(i−1, j) and v(i, j)
+    let du_dy = if j == 0 {
+        if open(Side::Bottom) { 0.0 } else { 2.0 * u[g.u(i, 0)] / h }
+    } else if j == ny {
+        if open(Side::Top) { 0.0 } else { -2.0 * u[g.u(i, ny - 1)] / h }
+    } else {
+        (u[g.u(i, j)] - u[g.u(i, j - 1)]) / h
+    };
+    let dv_dx = if i == 0 {
+        if open(Side::Left) { 0.0 } else { 2.0 * v[g.v(0, j)] / h }
+    } else if i == nx {
+        if open(Side::Right) { 0.0 } else { -2.0 * v[g.v(nx - 1, j)] / h }
+    } else {
+        (v[g.v(i, j)] - v[g.v(i - 1, j)]) / h
+    };
+    mu * (du_dy + dv_dx)
 }
 
 impl Viscous {
@@ -109,14 +138,15 @@ impl Viscous {
         for (m, &phi) in self.mu.iter_mut().zip(phi) {
             *m = self.mu_gas + (self.mu_liquid - self.mu_gas) * phi;
         }
-        let (uc, vc, mu, walls): (&[f64], &[f64], &[f64], _) = (u, v, &self.mu, self.walls);
+        let (uc, vc, mu, walls, sides): (&[f64], &[f64], &[f64], _, _) =
+            (u, v, &self.mu, self.walls, &self.sides);
         let txx = |c_i: usize, j: usize| {
             2.0 * mu[g.c(c_i, j)] * (uc[g.u(c_i + 1, j)] - uc[g.u(c_i, j)]) / h
         };
         let tyy = |i: usize, c_j: usize| {
             2.0 * mu[g.c(i, c_j)] * (vc[g.v(i, c_j + 1)] - vc[g.v(i, c_j)]) / h
         };
-        let tau = |i: usize, j: usize| shear(walls, mu, g, uc, vc, i, j);
+        let tau = |i: usize, j: usize| shear(walls, sides, mu, g, uc, vc, i, j);
         for j in 0..ny {
             for i in 1..nx {
                 let r = 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);

@@ -9,7 +9,9 @@
 //! divergence left by the pressure solve; with c frozen the sweeps stay bounded for
 //! per-direction CFL ≤ ½. Interface lines are reconstructed only in mixed cells.
 
+use super::boundary::{Boundary, Face};
 use super::grid::Grid;
+use crate::scene::Side;
 
 /// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
 const UNIFORM: f64 = 1e-12;
@@ -84,6 +86,9 @@ pub struct Vof {
     pub phi_mid: Vec<f64>,
     pub last_x_first: bool,
     x_first: bool,
+    /// Liquid that entered and left through the boundary in the last step [fraction of h²].
+    pub entered: f64,
+    pub left: f64,
 }
 
 impl Vof {
@@ -98,6 +103,8 @@ impl Vof {
             phi_mid: vec![0.0; g.cells()],
             last_x_first: true,
             x_first: true,
+            entered: 0.0,
+            left: 0.0,
         }
     }
 
@@ -152,10 +159,67 @@ impl Vof {
         }
     }
 
-    fn sweep(&mut self, g: &Grid, phi: &mut [f64], vel: &[f64], dt: f64, along_x: bool) {
+    /// The fluxes through the boundary faces of the sweep's two sides: upwind from the
+    /// cell inside when liquid leaves, the face's inflow fraction when it enters.
+    fn boundary_fluxes(
+        &mut self,
+        g: &Grid,
+        phi: &[f64],
+        vel: &[f64],
+        k: f64,
+        boundary: &Boundary,
+        along_x: bool,
+    ) {
+        let sides = if along_x {
+            [Side::Left, Side::Right]
+        } else {
+            [Side::Bottom, Side::Top]
+        };
+        for side in sides {
+            let out = Boundary::outward(side);
+            for (n, face) in boundary.faces(side).iter().enumerate() {
+                let (f, _) = Boundary::face_index(g, side, n);
+                let sigma = vel[f] * k;
+                let flux = if sigma * out > 0.0 {
+                    self.face_flux(phi, Boundary::cell(g, side, n), sigma, along_x)
+                } else {
+                    let phi_in = match *face {
+                        Face::Wall => 0.0,
+                        Face::Inflow(_) => 1.0,
+                        Face::Open { phi_in, .. } => phi_in,
+                    };
+                    sigma * phi_in
+                };
+                if along_x {
+                    self.flux_x[f] = flux;
+                } else {
+                    self.flux_y[f] = flux;
+                }
+                let outward_flux = flux * out;
+                if outward_flux > 0.0 {
+                    self.left += outward_flux;
+                } else {
+                    self.entered -= outward_flux;
+                }
+            }
+        }
+    }
+
+    fn sweep(
+        &mut self,
+        g: &Grid,
+        phi: &mut [f64],
+        vel: &[f64],
+        dt: f64,
+        along_x: bool,
+        boundary: Option<&Boundary>,
+    ) {
         self.reconstruct(g, phi);
         let k = dt / g.h;
         let (nx, ny) = (g.nx, g.ny);
+        if let Some(b) = boundary {
+            self.boundary_fluxes(g, phi, vel, k, b, along_x);
+        }
         if along_x {
             for j in 0..ny {
                 for i in 1..nx {
@@ -200,15 +264,26 @@ impl Vof {
     }
 
     /// Advances φ over `dt` with the face velocities `u`, `v` (divergence-free); leaves
-    /// the face fluxes in `flux_x`, `flux_y` for the mass-consistent momentum advection.
-    pub fn advect(&mut self, g: &Grid, phi: &mut [f64], u: &[f64], v: &[f64], dt: f64) {
+    /// the face fluxes in `flux_x`, `flux_y` for the mass-consistent momentum advection,
+    /// and what crossed the boundary in `entered`, `left`. `boundary`: `None` for a closed
+    /// box (no flux through its faces).
+    pub fn advect(
+        &mut self,
+        g: &Grid,
+        phi: &mut [f64],
+        u: &[f64],
+        v: &[f64],
+        dt: f64,
+        boundary: Option<&Boundary>,
+    ) {
         for (c, &f) in self.compress.iter_mut().zip(phi.iter()) {
             *c = if f > 0.5 { 1.0 } else { 0.0 };
         }
+        (self.entered, self.left) = (0.0, 0.0);
         let x_first = self.x_first;
-        self.sweep(g, phi, if x_first { u } else { v }, dt, x_first);
+        self.sweep(g, phi, if x_first { u } else { v }, dt, x_first, boundary);
         self.phi_mid.copy_from_slice(phi);
-        self.sweep(g, phi, if x_first { v } else { u }, dt, !x_first);
+        self.sweep(g, phi, if x_first { v } else { u }, dt, !x_first, boundary);
         self.last_x_first = x_first;
         self.x_first = !x_first;
     }
