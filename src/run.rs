@@ -159,6 +159,7 @@ pub fn execute(
         wall_seconds: started.elapsed().as_secs_f64(),
         particles: sim.particle_info(),
         retention: sim.retention(),
+        particles_left: sim.particles_left(),
         frames: collector.frames,
     };
     recorder

@@ -4,8 +4,8 @@ use crate::contact::Bodies;
 use crate::coupling::Coupling;
 use crate::fluid::Fluid;
 use crate::output::{FrameSink, View};
-use crate::scene::{Kind, Particle, Scene, SPEED_LIMIT};
-use crate::summary::{Frame, ParticleFrame, ParticleInfo, Retention};
+use crate::scene::{Kind, Particle, Scene, Side, SPEED_LIMIT};
+use crate::summary::{Frame, LeftBySide, ParticleFrame, ParticleInfo, Retention};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Why a run stopped early.
@@ -30,13 +30,15 @@ pub struct Simulation {
     last_dt: f64,
     /// Index of the next output frame.
     next_frame: u64,
+    /// Which sides stop particles ([`Side`] order); through the others they leave.
+    particle_walls: [bool; 4],
+    /// Particles found outside the box after a step, with the side they left by.
+    leaving: Vec<(usize, Side)>,
 }
 
 impl Simulation {
     pub fn new(scene: Scene) -> Self {
-        let bodies = (!scene.particles.is_empty()).then(|| {
-            Bodies::new(&scene.particles, &scene.contact, scene.size, scene.gravity)
-        });
+        let bodies = (!scene.particles.is_empty()).then(|| Bodies::from_scene(&scene));
         let mut fluid = scene
             .fluid
             .as_ref()
@@ -48,7 +50,9 @@ impl Simulation {
             f.reset_initial_volume();
             coupling = Some(c);
         }
+        let particle_walls = scene.particle_walls();
         Simulation {
+            particle_walls,
             scene,
             bodies,
             fluid,
@@ -57,6 +61,7 @@ impl Simulation {
             steps: 0,
             last_dt: 0.0,
             next_frame: 0,
+            leaving: Vec::new(),
         }
     }
 
@@ -66,7 +71,7 @@ impl Simulation {
         let (scene, t) = (&self.scene, self.t);
         let bodies = self
             .bodies
-            .get_or_insert_with(|| Bodies::new(&[], &scene.contact, scene.size, scene.gravity));
+            .get_or_insert_with(|| Bodies::new(&[], scene));
         let id = bodies.insert(p, t);
         if let Some(fluid) = &mut self.fluid {
             let coupling = self.coupling.get_or_insert_with(|| Coupling::new(bodies));
@@ -81,6 +86,29 @@ impl Simulation {
     /// Removes particle `id` between steps; its solid fraction leaves the grid at once.
     /// Returns false when no such particle is in the run.
     pub fn remove_particle(&mut self, id: usize) -> bool {
+        self.remove(id, None)
+    }
+
+    /// Particles that left through each side so far (`None` when every side is a wall
+    /// for them).
+    pub fn particles_left(&self) -> Option<LeftBySide> {
+        if self.particle_walls.iter().all(|&w| w) {
+            return None;
+        }
+        let mut n = LeftBySide::default();
+        for r in self.bodies.iter().flat_map(|b| b.particles.records()) {
+            match r.left_through {
+                Some(Side::Bottom) => n.bottom += 1,
+                Some(Side::Top) => n.top += 1,
+                Some(Side::Left) => n.left += 1,
+                Some(Side::Right) => n.right += 1,
+                None => {}
+            }
+        }
+        Some(n)
+    }
+
+    fn remove(&mut self, id: usize, through: Option<Side>) -> bool {
         let Some(bodies) = &mut self.bodies else {
             return false;
         };
@@ -89,10 +117,10 @@ impl Simulation {
         };
         if let (Some(fluid), Some(coupling)) = (&mut self.fluid, &mut self.coupling) {
             coupling.removing(slot, fluid);
-            bodies.remove(slot, self.t);
+            bodies.remove(slot, self.t, through);
             coupling.rasterize(bodies, fluid);
         } else {
-            bodies.remove(slot, self.t);
+            bodies.remove(slot, self.t, through);
         }
         true
     }
@@ -213,14 +241,25 @@ impl Simulation {
                     self.t, s.x, s.y
                 )));
             }
-            if s.x < -r || s.x > w + r || s.y < -r || s.y > h + r {
-                return Err(Stop::Failed(format!(
-                    "particle {i} left the box: centre ({:.6}, {:.6}) m at t = {:.6} s",
-                    s.x, s.y, self.t
-                )));
+            // Wholly outside: through an open side it leaves the run, through a wall the
+            // contact model failed.
+            let beyond = [s.y < -r, s.y > h + r, s.x < -r, s.x > w + r];
+            if let Some(k) = (0..4).find(|&k| beyond[k]) {
+                if self.particle_walls[k] {
+                    return Err(Stop::Failed(format!(
+                        "particle {i} left the box: centre ({:.6}, {:.6}) m at t = {:.6} s",
+                        s.x, s.y, self.t
+                    )));
+                }
+                self.leaving.push((i, Side::ALL[k]));
             }
             bodies.particles.track_displacement(slot);
         }
+        for k in 0..self.leaving.len() {
+            let (id, side) = self.leaving[k];
+            self.remove(id, Some(side));
+        }
+        self.leaving.clear();
         Ok(())
     }
 
@@ -260,6 +299,8 @@ impl Simulation {
             max_speed: fluid.map(Fluid::max_speed),
             particles,
             max_liquid_speed: fluid.map(Fluid::max_liquid_speed),
+            liquid_in: fluid.filter(|f| f.boundary().is_some()).map(|f| f.liquid_in),
+            liquid_out: fluid.filter(|f| f.boundary().is_some()).map(|f| f.liquid_out),
         }
     }
 
@@ -325,6 +366,7 @@ impl Simulation {
                     max_displacement: (p.kind == Kind::Trapping).then_some(r.max_displacement),
                     appeared: r.appeared,
                     left: r.left,
+                    left_through: r.left_through.map(Side::name),
                 }
             })
             .collect()

@@ -20,6 +20,18 @@ pub struct ParticleInfo {
     /// When it was removed [s]; absent while it is still in the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub left: Option<f64>,
+    /// The open side it left through ("bottom", "top", "left", "right").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_through: Option<&'static str>,
+}
+
+/// Particles that left the run through each side.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct LeftBySide {
+    pub bottom: usize,
+    pub top: usize,
+    pub left: usize,
+    pub right: usize,
 }
 
 /// One particle in one frame: only the particles in the run at that time appear.
@@ -56,6 +68,12 @@ pub struct Frame {
     /// Largest speed in a liquid cell (φ > ½) [m/s].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_liquid_speed: Option<f64>,
+    /// Liquid that entered and left through the sides since t = 0 [m² per unit depth]
+    /// (present when a side is not a wall). Σφ h² − its initial value = in − out.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub liquid_in: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub liquid_out: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -81,6 +99,9 @@ pub struct Summary {
     pub particles: Vec<ParticleInfo>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub retention: Option<Retention>,
+    /// Present when a side is open.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub particles_left: Option<LeftBySide>,
     pub frames: Vec<Frame>,
 }
 

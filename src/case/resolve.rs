@@ -623,6 +623,17 @@ fn resolve_boundaries(
             }
         };
     }
+    let inflow = Side::ALL.into_iter().find(|s| matches!(out[*s as usize], SideCondition::Inflow { .. }));
+    if let Some(side) = inflow {
+        if !out.iter().any(SideCondition::is_open) {
+            return Err(CaseError::invalid(
+                &format!("fluid.boundaries.{}", side.name()),
+                "an inflow needs an open side for the liquid to leave by (the flow is incompressible): \
+                 give another side kind = \"open\""
+                    .into(),
+            ));
+        }
+    }
     Ok(out)
 }
 

@@ -173,6 +173,8 @@ impl Grid {
 #[derive(Debug, Clone)]
 pub struct Dem {
     size: [f64; 2],
+    /// Which sides are walls (the others let disks out).
+    walls: [bool; 4],
     params: DemParams,
     /// Contact force and moment on each disk at the current state.
     force: Vec<[f64; 3]>,
@@ -204,7 +206,12 @@ fn key(st: &StateMut, other: Partner) -> u32 {
 
 impl Dem {
     /// The contact state of `particles` at rest, with their initial contact forces.
-    pub fn new(particles: &mut Particles, params: DemParams, size: [f64; 2]) -> Self {
+    pub fn new(
+        particles: &mut Particles,
+        params: DemParams,
+        size: [f64; 2],
+        walls: [bool; 4],
+    ) -> Self {
         let n = particles.len();
         let r_max = particles
             .all_props()
@@ -213,6 +220,7 @@ impl Dem {
             .fold(0.0, f64::max);
         let mut dem = Dem {
             size,
+            walls,
             params,
             force: vec![[0.0; 3]; n],
             v_pred: vec![[0.0; 3]; n],
@@ -322,7 +330,7 @@ impl Dem {
             let (r, p) = (st.props[i].radius, st.position[i]);
             let gaps = [p[1], self.size[1] - p[1], p[0], self.size[0] - p[0]];
             for (k, gap) in gaps.iter().enumerate() {
-                if *gap < r + skin {
+                if self.walls[k] && *gap < r + skin {
                     self.contact(st, i, Partner::Wall(k), WALL_NORMALS[k], r - gap, h);
                 }
             }

@@ -7,7 +7,7 @@ pub mod dem;
 pub mod rapier;
 
 use crate::particles::{BodyState, Particles};
-use crate::scene::{ContactModel, ContactParams, Particle, Scene};
+use crate::scene::{ContactModel, Particle, Scene, Side};
 
 /// What disk `i` touches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,21 +61,19 @@ pub struct Bodies {
 impl Bodies {
     /// The scene's particles with its contact model.
     pub fn from_scene(scene: &Scene) -> Self {
-        Self::new(&scene.particles, &scene.contact, scene.size, scene.gravity)
+        Self::new(&scene.particles, scene)
     }
 
-    pub fn new(
-        particles: &[Particle],
-        contact: &ContactParams,
-        size: [f64; 2],
-        gravity: [f64; 2],
-    ) -> Self {
+    /// `particles` in the box of `scene` with its contact model and its walls.
+    pub fn new(particles: &[Particle], scene: &Scene) -> Self {
+        let (contact, size, gravity) = (&scene.contact, scene.size, scene.gravity);
+        let walls = scene.particle_walls();
         let mut store = Particles::new(particles);
         let engine: Box<dyn Engine> = match &contact.model {
             ContactModel::Rapier(r) => {
-                Box::new(rapier::Rapier::new(&store, contact, r, size, gravity))
+                Box::new(rapier::Rapier::new(&store, contact, r, size, walls, gravity))
             }
-            ContactModel::Dem(d) => Box::new(dem::Dem::new(&mut store, *d, size)),
+            ContactModel::Dem(d) => Box::new(dem::Dem::new(&mut store, *d, size, walls)),
         };
         Bodies {
             particles: store,
@@ -109,10 +107,10 @@ impl Bodies {
         id
     }
 
-    /// Removes the disk in `slot` at time `t`.
-    pub fn remove(&mut self, slot: usize, t: f64) {
+    /// Removes the disk in `slot` at time `t`, `through` the side it left by (if any).
+    pub fn remove(&mut self, slot: usize, t: f64, through: Option<Side>) {
         self.engine.removing(&self.particles, slot);
-        self.particles.remove(slot, t);
+        self.particles.remove(slot, t, through);
     }
 
     /// Advances every disk by `dt` (Eqs. 5–9).

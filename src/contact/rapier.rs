@@ -38,8 +38,9 @@ pub struct Rapier {
     last_dt: f64,
 }
 
-/// Walls are thick fixed boxes outside the domain, so nothing tunnels through them.
-fn wall_colliders(size: [f64; 2], restitution: f64, friction: f64) -> Vec<Collider> {
+/// Walls are thick fixed boxes outside the domain, so nothing tunnels through them; an
+/// open side (`walls[k]` false) has none.
+fn wall_colliders(size: [f64; 2], walls: [bool; 4], restitution: f64, friction: f64) -> Vec<Collider> {
     let t = 0.5 * size[0].max(size[1]);
     let (w, h) = (size[0], size[1]);
     let boxes = [
@@ -51,6 +52,7 @@ fn wall_colliders(size: [f64; 2], restitution: f64, friction: f64) -> Vec<Collid
     boxes
         .iter()
         .enumerate()
+        .filter(|&(k, _)| walls[k])
         .map(|(k, &(cx, cy, hx, hy))| {
             ColliderBuilder::cuboid(hx, hy)
                 .translation(Vector::new(cx, cy))
@@ -70,6 +72,7 @@ impl Rapier {
         contact: &ContactParams,
         params: &RapierParams,
         size: [f64; 2],
+        walls: [bool; 4],
         gravity: [f64; 2],
     ) -> Self {
         let mut world = PhysicsWorld::new();
@@ -95,7 +98,7 @@ impl Rapier {
         ip.contact_softness.natural_frequency = params.contact_frequency;
 
         let (e, mu) = (contact.restitution, contact.friction);
-        for c in wall_colliders(size, e, mu) {
+        for c in wall_colliders(size, walls, e, mu) {
             world.colliders.insert(c);
         }
         let mut rapier = Rapier {

@@ -97,6 +97,14 @@ fn limited(far: f64, up: f64, down: f64) -> f64 {
     up + 0.5 * minmod((up - far) / delta) * delta
 }
 
+/// Whether mass `m` (along +x or +y) through a face of `side` enters the box: what
+/// enters (an inflow, or backflow at an open side) brings no tangential velocity, what
+/// leaves carries the value inside (OpenFOAM's `pressureInletOutletVelocity`).
+#[inline]
+fn entering(side: Side, m: f64, kinds: [SideKind; 4]) -> bool {
+    kinds[side as usize] == SideKind::Inflow || m * Boundary::outward(side) < 0.0
+}
+
 #[derive(Clone)]
 pub struct Momentum {
     /// Mass fluxes through cell faces over the step [kg/m³ × fraction of h²].
@@ -257,10 +265,7 @@ impl Momentum {
                         continue;
                     }
                     let m = 0.5 * (m_s[col] + m_n[col]);
-                    let val = match kinds[side as usize] {
-                        SideKind::Inflow => 0.0,
-                        _ => v_row[inside],
-                    };
+                    let val = if entering(side, m, kinds) { 0.0 } else { v_row[inside] };
                     flux[col] = m * val;
                     mass[col] = m;
                 }
@@ -302,10 +307,7 @@ impl Momentum {
                 let u_in = &u[inside * (nx + 1)..(inside + 1) * (nx + 1)];
                 for i in 1..nx {
                     let m = 0.5 * (m_row[i - 1] + m_row[i]);
-                    let val = match kinds[side as usize] {
-                        SideKind::Inflow => 0.0,
-                        _ => u_in[i],
-                    };
+                    let val = if entering(side, m, kinds) { 0.0 } else { u_in[i] };
                     self.flux_b[row * stride + i] = m * val;
                     self.mass_b[row * stride + i] = m;
                 }

@@ -17,7 +17,7 @@ use crate::scene::{Side, SideCondition};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Face {
     Wall,
-    /// Speed into the box [m/s].
+    /// Speed into the box [m/s] (the inflow's, times the part of the face in its span).
     Inflow(f64),
     /// Pressure at the face [Pa] and the liquid fraction of what flows in.
     Open { pressure: f64, phi_in: f64 },
@@ -55,8 +55,12 @@ impl Boundary {
                     match sides[side as usize] {
                         SideCondition::Wall => Face::Wall,
                         SideCondition::Inflow { velocity, span } => {
-                            if span[0] <= s && s < span[1] {
-                                Face::Inflow(velocity)
+                            // the part of the face inside the span: a face the span's end
+                            // cuts lets in its share, so the inflow is U × span exactly
+                            let (lo, hi) = (s - 0.5 * g.h, s + 0.5 * g.h);
+                            let covered = (hi.min(span[1]) - lo.max(span[0])) / g.h;
+                            if covered > 0.0 {
+                                Face::Inflow(velocity * covered.min(1.0))
                             } else {
                                 Face::Wall
                             }

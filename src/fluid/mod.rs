@@ -49,6 +49,8 @@ pub struct Fluid {
     pressure: pressure::Pressure,
     /// The sides that are not walls; `None` in a closed box.
     boundary: Option<boundary::Boundary>,
+    /// The pressure each boundary face had in the last projection (open faces), side by side.
+    open_pressure: Vec<f64>,
     /// Liquid volume that entered and left through the sides since t = 0 [m² per unit depth].
     pub liquid_in: f64,
     pub liquid_out: f64,
@@ -96,6 +98,7 @@ impl Fluid {
             viscous,
             pressure: pressure::Pressure::new(nx, ny, spec.pressure_tolerance),
             boundary,
+            open_pressure: vec![0.0; 2 * (nx + ny)],
             liquid_in: 0.0,
             liquid_out: 0.0,
             initial_volume: 0.0,
@@ -339,12 +342,15 @@ impl Fluid {
         }
         // an open face: the known p_b of the neighbour h/2 away, a_b (p_c − p_b)
         if let Some(b) = &self.boundary {
+            let mut n = 0;
             for side in Side::ALL {
-                for (k, face) in b.faces(side).iter().enumerate() {
-                    if let boundary::Face::Open { pressure, .. } = *face {
+                for k in 0..b.faces(side).len() {
+                    if let Some(p_b) = self.open_face_pressure(b, side, k) {
                         let c = boundary::Boundary::cell(&g, side, k);
-                        self.rhs[c] += self.pressure.boundary_face(side as usize, k) * pressure;
+                        self.rhs[c] += self.pressure.boundary_face(side as usize, k) * p_b;
+                        self.open_pressure[n] = p_b;
                     }
+                    n += 1;
                 }
             }
         }
@@ -377,11 +383,14 @@ impl Fluid {
         }
         // open faces: u_b = u*_b − Δt a_b (∂p/∂n) with the one-sided (p_b − p_c)/(h/2)
         if let Some(b) = &self.boundary {
+            let mut n = 0;
             for side in Side::ALL {
                 for (k, face) in b.faces(side).iter().enumerate() {
-                    let boundary::Face::Open { pressure, .. } = *face else {
+                    n += 1;
+                    if !matches!(face, boundary::Face::Open { .. }) {
                         continue;
-                    };
+                    }
+                    let pressure = self.open_pressure[n - 1];
                     let c = boundary::Boundary::cell(&g, side, k);
                     let (f, _) = boundary::Boundary::face_index(&g, side, k);
                     let a = self.pressure.boundary_face(side as usize, k);
@@ -398,5 +407,26 @@ impl Fluid {
             }
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
+    }
+
+    /// The pressure of open face `k` of `side` for this projection: the side's own, less
+    /// ½ ρ u_n² where the predictor's flow enters (OpenFOAM's `totalPressure`: backflow
+    /// through an open side is driven by the total, not the static, pressure, which keeps
+    /// it from feeding on itself at a corner); `None` on a wall or an inflow.
+    fn open_face_pressure(&self, b: &boundary::Boundary, side: Side, k: usize) -> Option<f64> {
+        let boundary::Face::Open { pressure, .. } = b.faces(side)[k] else {
+            return None;
+        };
+        let (f, _) = boundary::Boundary::face_index(&self.grid, side, k);
+        let u_n = match side {
+            Side::Left | Side::Right => self.u[f],
+            Side::Bottom | Side::Top => self.v[f],
+        } * boundary::Boundary::outward(side);
+        let rho = self.mixture_density()[boundary::Boundary::cell(&self.grid, side, k)];
+        Some(if u_n < 0.0 {
+            pressure - 0.5 * rho * u_n * u_n
+        } else {
+            pressure
+        })
     }
 }

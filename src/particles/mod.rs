@@ -9,7 +9,7 @@
 
 pub mod spring;
 
-use crate::scene::{Kind, Particle, Tether};
+use crate::scene::{Kind, Particle, Side, Tether};
 
 /// State of one disk, SI.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -101,6 +101,8 @@ pub struct Record {
     pub appeared: f64,
     /// When it was removed [s].
     pub left: Option<f64>,
+    /// The side of the box it left through (an open side), if so.
+    pub left_through: Option<Side>,
     /// Largest distance from the anchor so far [m] (trapping particles).
     pub max_displacement: f64,
 }
@@ -161,6 +163,7 @@ impl Particles {
             props,
             appeared: t,
             left: None,
+            left_through: None,
             max_displacement: 0.0,
         });
         id
@@ -168,7 +171,7 @@ impl Particles {
 
     /// Removes the disk in `slot` at time `t`; the slots after it move down by one (order
     /// kept, so every loop over the disks visits them as before).
-    pub fn remove(&mut self, slot: usize, t: f64) {
+    pub fn remove(&mut self, slot: usize, t: f64, through: Option<Side>) {
         let id = self.props.remove(slot).id;
         self.position.remove(slot);
         self.velocity.remove(slot);
@@ -176,6 +179,7 @@ impl Particles {
         self.omega.remove(slot);
         self.fluid_force.remove(slot);
         self.records[id].left = Some(t);
+        self.records[id].left_through = through;
     }
 
     /// The slot of particle `id`, while it exists (ids increase with the slot).

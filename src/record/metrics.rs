@@ -29,6 +29,9 @@ pub struct Metrics {
     pub particles: Vec<ParticleMetrics>,
     /// Largest speed in a liquid cell, φ > ½ [m/s] (last: the field numbers before it stay).
     pub max_liquid_speed: Option<f64>,
+    /// Liquid in and out through the sides since t = 0 [m²] (a side that is not a wall).
+    pub liquid_in: Option<f64>,
+    pub liquid_out: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, foxglove::Encode)]
@@ -93,6 +96,8 @@ pub fn metrics(view: &View, frame: &Frame, v0: Option<f64>) -> Metrics {
         max_speed: frame.max_speed,
         particles,
         max_liquid_speed: frame.max_liquid_speed,
+        liquid_in: frame.liquid_in,
+        liquid_out: frame.liquid_out,
     }
 }
 
@@ -120,6 +125,10 @@ pub mod decoded {
         pub particles: Vec<ParticleMetrics>,
         #[prost(double, optional, tag = "9")]
         pub max_liquid_speed: Option<f64>,
+        #[prost(double, optional, tag = "10")]
+        pub liquid_in: Option<f64>,
+        #[prost(double, optional, tag = "11")]
+        pub liquid_out: Option<f64>,
     }
 
     #[derive(Clone, PartialEq, prost::Message)]
@@ -191,6 +200,8 @@ mod tests {
                 fy: f(-3.0),
             }],
             max_liquid_speed: f(1.5),
+            liquid_in: f(0.25),
+            liquid_out: f(0.125),
         }
     }
 
@@ -208,6 +219,7 @@ mod tests {
             assert_eq!(d.front_x, m.front_x);
             assert_eq!(d.max_speed, m.max_speed);
             assert_eq!(d.max_liquid_speed, m.max_liquid_speed);
+            assert_eq!((d.liquid_in, d.liquid_out), (m.liquid_in, m.liquid_out));
             let (p, q) = (&d.particles[0], &m.particles[0]);
             assert_eq!(
                 (p.id, p.kind.as_str(), p.x, p.y, p.vx, p.angle),

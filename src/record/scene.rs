@@ -3,7 +3,7 @@
 //! (`particle/<id>`, `spring/<id>`); a particle that left the run is deleted.
 
 use crate::output::View;
-use crate::scene::Kind;
+use crate::scene::{Kind, Side, SideCondition};
 use crate::summary::Frame;
 use foxglove::messages::{
     Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
@@ -68,15 +68,61 @@ fn line(kind: i32, points: Vec<Point3>, thickness: f64, c: Color) -> LinePrimiti
 
 /// The scene of `frame`; `departed` are the ids of the particles that left the run since
 /// the last frame (their entities are deleted).
+/// The box: walls black, open sides light blue, inflow spans green (and an open side's
+/// reservoir level as a blue tick outside it).
+fn box_entity(view: &View, t: f64, w: f64, h: f64) -> SceneEntity {
+    let mut e = entity("box".into(), t);
+    let black = color(0.0, 0.0, 0.0, 1.0);
+    let sides = view.scene.fluid.as_ref().map(|f| f.boundaries);
+    let Some(sides) = sides.filter(|s| s.iter().any(|c| *c != SideCondition::Wall)) else {
+        let corners = vec![point(0.0, 0.0), point(w, 0.0), point(w, h), point(0.0, h)];
+        e.lines.push(line(1, corners, 2.0, black));
+        return e;
+    };
+    for side in Side::ALL {
+        // the side from its lower or left end, as a point at distance s along it
+        let at = |s: f64| match side {
+            Side::Bottom => point(s, 0.0),
+            Side::Top => point(s, h),
+            Side::Left => point(0.0, s),
+            Side::Right => point(w, s),
+        };
+        let length = if matches!(side, Side::Bottom | Side::Top) { w } else { h };
+        let segment = |a: f64, b: f64, c: Color| line(0, vec![at(a), at(b)], 2.0, c);
+        match sides[side as usize] {
+            SideCondition::Wall => e.lines.push(segment(0.0, length, black)),
+            SideCondition::Inflow { span, .. } => {
+                e.lines.push(segment(0.0, span[0], black));
+                e.lines.push(segment(span[0], span[1], color(0.1, 0.7, 0.2, 1.0)));
+                e.lines.push(segment(span[1], length, black));
+            }
+            SideCondition::Open => e.lines.push(segment(0.0, length, OPEN)),
+            SideCondition::Reservoir { level } => {
+                e.lines.push(segment(0.0, length, OPEN));
+                let (inside, outside) = match side {
+                    Side::Left => (0.0, -0.03 * w),
+                    _ => (w, 1.03 * w),
+                };
+                let tick = vec![point(inside, level), point(outside, level)];
+                e.lines.push(line(0, tick, 2.0, color(0.1, 0.3, 0.9, 1.0)));
+            }
+        }
+    }
+    e
+}
+
+/// An open side's colour in the scene.
+const OPEN: Color = Color {
+    r: 0.45,
+    g: 0.75,
+    b: 1.0,
+    a: 1.0,
+};
+
 pub fn scene_update(view: &View, frame: &Frame, departed: &[usize]) -> SceneUpdate {
     let [w, h] = view.scene.size;
     let mut entities = Vec::with_capacity(1 + 2 * frame.particles.len());
-    let mut walls = entity("box".into(), frame.t);
-    let corners = vec![point(0.0, 0.0), point(w, 0.0), point(w, h), point(0.0, h)];
-    walls
-        .lines
-        .push(line(1, corners, 2.0, color(0.0, 0.0, 0.0, 1.0)));
-    entities.push(walls);
+    entities.push(box_entity(view, frame.t, w, h));
     let store = view.particles;
     for p in &frame.particles {
         let Some(spec) = store.and_then(|s| Some(s.props(s.slot_of(p.id)?))) else {
