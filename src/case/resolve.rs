@@ -510,6 +510,11 @@ fn check_geometry(size: [f64; 2], particles: &[Particle]) -> Result<(), CaseErro
 pub const DEFAULT_CFL: f64 = 0.5;
 /// Default relative tolerance of the pressure solve (docs/performance.md).
 pub const DEFAULT_PRESSURE_TOLERANCE: f64 = 3e-8;
+/// Default with an open or inflow side: the solve's residual divergence moves liquid
+/// through Weymouth & Yue's dilatation term every step, and liquid flowing through the box
+/// for many steps must still balance in − out to 1e-10 of what passed (docs/validation.md,
+/// "Open boundaries": 2.6e-10 at 3e-8, 2.4e-12 at 1e-9, for 12 % more run time).
+pub const DEFAULT_OPEN_PRESSURE_TOLERANCE: f64 = 1e-9;
 
 /// The four sides, in [`Side`] order; an inflow must not need a step below `max_dt` on its
 /// own (its CFL number `velocity · max_dt / h` at most `cfl`).
@@ -712,7 +717,13 @@ fn resolve_fluid(f: &FluidSpec, size: [f64; 2], max_dt: f64) -> Result<FluidPara
         liquid: phase(&f.liquid),
         gas: phase(&f.gas),
         liquid_boxes,
-        pressure_tolerance: f.pressure_tolerance.unwrap_or(DEFAULT_PRESSURE_TOLERANCE),
+        pressure_tolerance: f.pressure_tolerance.unwrap_or(
+            if boundaries.iter().all(|b| *b == SideCondition::Wall) {
+                DEFAULT_PRESSURE_TOLERANCE
+            } else {
+                DEFAULT_OPEN_PRESSURE_TOLERANCE
+            },
+        ),
         boundaries,
     })
 }

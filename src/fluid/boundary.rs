@@ -4,11 +4,20 @@
 //!
 //! - wall: u·n = 0, ∂p/∂n from the momentum balance (a zero face coefficient).
 //! - inflow: u·n = −U (into the box) prescribed, ∂p/∂n likewise; liquid enters (φ = 1).
-//! - open: p = p_b fixed at the face (a Dirichlet condition, p_b = 0, or the reservoir's
-//!   hydrostatic ρ_l |g_y| (level − y)⁺); the predictor's normal velocity is copied from the
+//! - open: p = p_b fixed at the face (a Dirichlet condition): the atmosphere's, gauge 0 at
+//!   the height H of the box's top and hydrostatic below it, ρ_g |g_y| (H − y), or under a
+//!   reservoir's level the water's, plus (ρ_l − ρ_g) |g_y| (level − y). (A side at p = 0 all
+//!   along would not balance the gas column inside and drive a draft of about
+//!   √(2 ρ_g g H / ρ_g) through it.) The predictor's normal velocity is copied from the
 //!   first interior face (∂u_n/∂n = 0) and the projection then corrects it with the
 //!   one-sided gradient (p_cell − p_b)/(h/2). What enters is gas, or below a reservoir's
-//!   level, liquid. (Basilisk's `u.n = neumann(0); p = dirichlet(0)`.)
+//!   level, liquid. (Basilisk's `u.n = neumann(0); p = dirichlet(0)`.) Two corrections to
+//!   p_b make it a boundary of a large still outside rather than a mirror:
+//!   - where an atmospheric side's flow enters, the total pressure: p_b − ½ ρ u_n²
+//!     (OpenFOAM's `totalPressure`), or backflow feeds on itself at a corner;
+//!   - below a reservoir's level, its long-wave impedance: p_b + ρ_l c u_n, c = √(|g| level),
+//!     the pressure of a wave leaving into the reservoir (a radiation condition), so the
+//!     box's sloshing is not reflected back at a fixed level.
 
 use super::grid::Grid;
 use crate::scene::{Side, SideCondition};
@@ -19,8 +28,13 @@ pub enum Face {
     Wall,
     /// Speed into the box [m/s] (the inflow's, times the part of the face in its span).
     Inflow(f64),
-    /// Pressure at the face [Pa] and the liquid fraction of what flows in.
-    Open { pressure: f64, phi_in: f64 },
+    /// Pressure at the face [Pa] at rest, the liquid fraction of what flows in, and the
+    /// face's wave impedance [Pa s/m]: ρ_l c, c = √(|g| level), below a reservoir's level.
+    Open {
+        pressure: f64,
+        phi_in: f64,
+        impedance: f64,
+    },
 }
 
 /// How tangential velocity behaves at a side (the viscous term and the momentum fluxes).
@@ -42,7 +56,12 @@ pub struct Boundary {
 }
 
 impl Boundary {
-    pub fn new(g: &Grid, sides: &[SideCondition; 4], rho_liquid: f64, gravity: [f64; 2]) -> Self {
+    /// The faces of `sides` on grid `g`; the atmosphere outside is hydrostatic in the gas
+    /// (`rho`: liquid, gas), at gauge pressure 0 at the height of the box's top.
+    pub fn new(g: &Grid, sides: &[SideCondition; 4], rho: [f64; 2], gravity: [f64; 2]) -> Self {
+        let [rho_liquid, rho_gas] = rho;
+        let g_y = -gravity[1];
+        let top = g.ny as f64 * g.h;
         let faces = Side::ALL.map(|side| {
             let n = match side {
                 Side::Bottom | Side::Top => g.nx,
@@ -50,8 +69,14 @@ impl Boundary {
             };
             (0..n)
                 .map(|k| {
-                    // the face centre along the side [m]
+                    // the face centre along the side [m], and its height
                     let s = (k as f64 + 0.5) * g.h;
+                    let y = match side {
+                        Side::Bottom => 0.0,
+                        Side::Top => top,
+                        Side::Left | Side::Right => s,
+                    };
+                    let atmosphere = rho_gas * g_y * (top - y);
                     match sides[side as usize] {
                         SideCondition::Wall => Face::Wall,
                         SideCondition::Inflow { velocity, span } => {
@@ -66,14 +91,20 @@ impl Boundary {
                             }
                         }
                         SideCondition::Open => Face::Open {
-                            pressure: 0.0,
+                            pressure: atmosphere,
                             phi_in: 0.0,
+                            impedance: 0.0,
                         },
                         SideCondition::Reservoir { level } => {
                             let depth = level - s;
                             Face::Open {
-                                pressure: rho_liquid * (-gravity[1]) * depth.max(0.0),
+                                pressure: atmosphere + (rho_liquid - rho_gas) * g_y * depth.max(0.0),
                                 phi_in: if depth > 0.0 { 1.0 } else { 0.0 },
+                                impedance: if depth > 0.0 {
+                                    rho_liquid * (g_y.max(0.0) * level).sqrt()
+                                } else {
+                                    0.0
+                                },
                             }
                         }
                     }

@@ -69,7 +69,7 @@ impl Fluid {
         };
         let phi = init::liquid_fraction(&grid, &spec.liquid_boxes);
         let sides =
-            boundary::Boundary::new(&grid, &spec.boundaries, spec.liquid.density, gravity);
+            boundary::Boundary::new(&grid, &spec.boundaries, [spec.liquid.density, spec.gas.density], gravity);
         let kinds = crate::scene::Side::ALL.map(|s| sides.kind(s));
         let boundary = (!sides.is_closed()).then_some(sides);
         let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0)
@@ -106,13 +106,12 @@ impl Fluid {
         };
         fluid.update_density();
         fluid.initial_volume = fluid.liquid_volume();
-        if fluid.boundary.is_some() {
+        if let Some(b) = &fluid.boundary {
             // The inflow starts at t = 0: the initial field is its divergence-free
-            // extension (a projection; the pressure it leaves is not a physical one).
-            if let Some(b) = &fluid.boundary {
-                b.set_normal_velocities(&grid, &mut fluid.u, &mut fluid.v);
-            }
-            fluid.project(1.0);
+            // extension, the projection of the inflow alone (open faces at p = 0; the
+            // potential it leaves is not a pressure).
+            b.set_normal_velocities(&grid, &mut fluid.u, &mut fluid.v);
+            fluid.project_velocity(1.0, false);
             fluid.p.fill(0.0);
             fluid.accel_x.fill(0.0);
             fluid.accel_y.fill(0.0);
@@ -303,6 +302,11 @@ impl Fluid {
     /// was given and the correction reads them back (one ρ_f in the Poisson operator and
     /// in the correction, so hydrostatics balance exactly).
     pub fn project(&mut self, dt: f64) {
+        self.project_velocity(dt, true);
+    }
+
+    /// The projection; `open_pressures`: the open faces at their pressures (else at 0).
+    fn project_velocity(&mut self, dt: f64, open_pressures: bool) {
         let t0 = std::time::Instant::now();
         let g = self.grid;
         if self.has_solids {
@@ -346,6 +350,7 @@ impl Fluid {
             for side in Side::ALL {
                 for k in 0..b.faces(side).len() {
                     if let Some(p_b) = self.open_face_pressure(b, side, k) {
+                        let p_b = if open_pressures { p_b } else { 0.0 };
                         let c = boundary::Boundary::cell(&g, side, k);
                         self.rhs[c] += self.pressure.boundary_face(side as usize, k) * p_b;
                         self.open_pressure[n] = p_b;
@@ -409,12 +414,16 @@ impl Fluid {
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
     }
 
-    /// The pressure of open face `k` of `side` for this projection: the side's own, less
-    /// ½ ρ u_n² where the predictor's flow enters (OpenFOAM's `totalPressure`: backflow
-    /// through an open side is driven by the total, not the static, pressure, which keeps
-    /// it from feeding on itself at a corner); `None` on a wall or an inflow.
+    /// The pressure of open face `k` of `side` for this projection (`boundary`'s module
+    /// comment): at rest its own; below a reservoir's level, plus ρ_l c u_n; elsewhere
+    /// where the predictor's flow enters, less ½ ρ u_n². `None` on a wall or an inflow.
     fn open_face_pressure(&self, b: &boundary::Boundary, side: Side, k: usize) -> Option<f64> {
-        let boundary::Face::Open { pressure, .. } = b.faces(side)[k] else {
+        let boundary::Face::Open {
+            pressure,
+            impedance,
+            ..
+        } = b.faces(side)[k]
+        else {
             return None;
         };
         let (f, _) = boundary::Boundary::face_index(&self.grid, side, k);
@@ -423,7 +432,9 @@ impl Fluid {
             Side::Bottom | Side::Top => self.v[f],
         } * boundary::Boundary::outward(side);
         let rho = self.mixture_density()[boundary::Boundary::cell(&self.grid, side, k)];
-        Some(if u_n < 0.0 {
+        Some(if impedance > 0.0 {
+            pressure + impedance * u_n
+        } else if u_n < 0.0 {
             pressure - 0.5 * rho * u_n * u_n
         } else {
             pressure

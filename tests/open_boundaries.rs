@@ -1,0 +1,241 @@
+//! Open boundaries: liquid flowing in and out through the sides (docs/validation.md,
+//! "Open boundaries"). Plane Poiseuille flow against its parabola, still water under an
+//! open top, a steady flume, a reservoir level reached from above and below, an inflow
+//! into the dam break's box with an open top, and the liquid's volume balanced exactly:
+//! Σφ h² − its initial value = liquid_in − liquid_out at every frame.
+//!
+//! `cargo test --release --test open_boundaries -- --nocapture` prints the numbers.
+
+mod common;
+
+use sieveflow::summary::Frame;
+
+/// Σφ h² − V₀ − (in − out), relative to the larger of V₀ and the volume that passed.
+fn balance_error(frames: &[Frame], v0: f64) -> f64 {
+    frames
+        .iter()
+        .map(|fr| {
+            let (vin, vout) = (fr.liquid_in.unwrap(), fr.liquid_out.unwrap());
+            let v = fr.liquid_volume.unwrap();
+            (v - v0 - (vin - vout)).abs() / v0.max(vin).max(vout)
+        })
+        .fold(0.0, f64::max)
+}
+
+// ---------------------------------------------------------------------------------------
+// Plane Poiseuille flow
+
+/// A channel H = 1 cm high, 4 H long, full of liquid (ν = 1e-4 m²/s), no-slip floor and
+/// lid, a uniform inflow U = 1 cm/s on the left (Re = UH/ν = 1: developed within about
+/// 0.6 H), open on the right; run to t = 1.2 H²/ν, when the slowest transient mode,
+/// e^(−π²νt/H²), is down to 7e-6. `n` cells across.
+fn poiseuille(n: usize) -> (f64, f64, f64) {
+    let (h_ch, u_mean, mu, rho) = (0.01, 0.01, 0.1, 1000.0);
+    let text = format!(
+        "[domain]\nsize = [{}, {h_ch}]\ngravity = [0.0, 0.0]\n\
+         [time]\nend = {}\noutput_interval = 0.3\n\
+         [fluid]\ncells = [{}, {n}]\nwalls = \"no-slip\"\n\
+         liquid = {{ density = {rho}, viscosity = {mu} }}\ngas = {{ density = 1.0, viscosity = 1e-5 }}\n\
+         [[fluid.liquid_boxes]]\nmin = [0.0, 0.0]\nmax = [{}, {h_ch}]\n\
+         [fluid.boundaries]\nleft = {{ kind = \"inflow\", velocity = {u_mean} }}\nright = {{ kind = \"open\" }}\n",
+        4.0 * h_ch,
+        1.2 * h_ch * h_ch / (mu / rho),
+        4 * n,
+        4.0 * h_ch
+    );
+    let loaded = common::load_text(&text, &[]);
+    let (sim, _) = common::run(&loaded);
+    let f = sim.fluid.as_ref().unwrap();
+    let g = *f.grid();
+    // the u-faces at x = 3 H (developed, one H from the outlet)
+    let i = 3 * n;
+    let peak = 1.5 * u_mean;
+    let mut err: f64 = 0.0;
+    for j in 0..n {
+        let y = (j as f64 + 0.5) * g.h;
+        let exact = 6.0 * u_mean * y * (h_ch - y) / (h_ch * h_ch);
+        err = err.max((f.u_faces()[g.u(i, j)] - exact).abs());
+    }
+    // dp/dx from the cell pressures between x = 1.5 H and 3.5 H, the mid row
+    let (i0, i1) = (3 * n / 2, 7 * n / 2);
+    let p = f.pressure();
+    let dpdx = (p[g.c(i1, n / 2)] - p[g.c(i0, n / 2)]) / ((i1 - i0) as f64 * g.h);
+    let expected = -12.0 * mu * u_mean / (h_ch * h_ch);
+    (err / peak, dpdx / expected - 1.0, sim.steps as f64)
+}
+
+#[test]
+fn plane_poiseuille_flow_matches_the_parabola_at_second_order() {
+    let (e16, g16, _) = poiseuille(16);
+    let (e32, g32, steps) = poiseuille(32);
+    let order = (e16 / e32).log2();
+    eprintln!(
+        "Poiseuille: profile error / peak {e16:.3e} (16 across), {e32:.3e} (32, {steps} steps), \
+         order {order:.2}; dp/dx error {g16:.2e}, {g32:.2e}"
+    );
+    assert!(e32 < 0.01, "32 across: profile error {e32:.3e} of the peak");
+    assert!(order > 1.8, "order {order:.2} from 16 to 32 cells across");
+    assert!(g32.abs() < 0.02, "32 across: dp/dx off by {g32:.2e}");
+}
+
+#[test]
+#[ignore = "long (about a minute): 64 cells across, 39 000 steps"]
+fn plane_poiseuille_flow_at_64_cells_across() {
+    let (e32, _, _) = poiseuille(32);
+    let (e64, g64, steps) = poiseuille(64);
+    let order = (e32 / e64).log2();
+    eprintln!("Poiseuille 64 across: error {e64:.3e} ({steps} steps), order 32→64 {order:.2}, dp/dx {g64:.2e}");
+    assert!(order > 1.8 && g64.abs() < 0.02);
+}
+
+// ---------------------------------------------------------------------------------------
+// Still water under an open top
+
+#[test]
+fn still_water_under_an_open_top_stays_still_with_the_hydrostatic_floor_pressure() {
+    let depth = 0.296875; // the middle of cell row 9 (h = 1/32)
+    let text = format!(
+        "[domain]\nsize = [1.0, 1.0]\ngravity = [0.0, -9.81]\n\
+         [time]\nend = 1.0\noutput_interval = 0.05\n\
+         [fluid]\ncells = [32, 32]\npressure_tolerance = 1e-12\n\
+         liquid = {{ density = 1000.0 }}\ngas = {{ density = 1.0 }}\n\
+         [[fluid.liquid_boxes]]\nmin = [0.0, 0.0]\nmax = [1.0, {depth}]\n\
+         [fluid.boundaries]\ntop = {{ kind = \"open\" }}\n"
+    );
+    let loaded = common::load_text(&text, &[]);
+    let (sim, frames) = common::run(&loaded);
+    let worst = frames.iter().map(|f| f.max_speed.unwrap()).fold(0.0, f64::max);
+    // the round-off bound of tests/still_water.rs: ε ρ_l g H per step, through Δt/(ρ_g h)
+    let per_step = f64::EPSILON * 1000.0 * 9.81 * depth * frames[1].dt / (1.0 / 32.0);
+    let bound = sim.steps as f64 * per_step;
+    let f = sim.fluid.as_ref().unwrap();
+    let h = 1.0 / 32.0;
+    // the bottom row's pressure extrapolated to the floor: ρ_l g d + ρ_g g (1 − d)
+    let floor = f.pressure()[5] + 1000.0 * 9.81 * 0.5 * h;
+    let expected = 1000.0 * 9.81 * depth + 1.0 * 9.81 * (1.0 - depth);
+    let v0 = depth;
+    let drift = (f.liquid_volume() - v0).abs() / v0;
+    eprintln!(
+        "still water, open top: max speed {worst:.2e} m/s (bound {bound:.2e}); floor pressure \
+         {floor:.6} Pa vs ρgh {expected:.6} Pa; volume drift {drift:.1e}"
+    );
+    assert!(worst < bound && worst < 1e-8, "max speed {worst:e}");
+    // The discrete hydrostatic pressure is exact; the solve's absolute floor (1e-15 of the
+    // operator's scale, weighted by 1/ρ_l in the liquid) leaves about 1e-8 of it.
+    assert!((floor / expected - 1.0).abs() < 1e-7, "floor pressure {floor} vs {expected}");
+    assert!(drift < 1e-13, "volume {drift:e}");
+    assert!(frames.iter().all(|fr| fr.liquid_out.unwrap() < 1e-14));
+}
+
+// ---------------------------------------------------------------------------------------
+// Steady flume
+
+#[test]
+fn a_flume_reaches_a_steady_flow_with_its_volume_balanced() {
+    // cases/flume.toml at half its resolution (h = 7.8 mm), to 10 s
+    let loaded = common::load("flume", &["fluid.cells=[64,32]"]);
+    let (sim, frames) = common::run(&loaded);
+    let v0 = frames[0].liquid_volume.unwrap();
+    let balance = balance_error(&frames, v0);
+    let q_in = 0.25 * 0.06;
+    // the outflow rate over the last 2 s, from liquid_out
+    let last = frames.last().unwrap();
+    let back = frames.iter().rev().find(|f| f.t <= last.t - 2.0 + 1e-9).unwrap();
+    let q_out = (last.liquid_out.unwrap() - back.liquid_out.unwrap()) / (last.t - back.t);
+    let q_meas_in = (last.liquid_in.unwrap() - back.liquid_in.unwrap()) / (last.t - back.t);
+    eprintln!(
+        "flume 64×32 to 10 s: inflow {q_meas_in:.6} m²/s (U h_in = {q_in}), outflow {q_out:.6} m²/s \
+         ({:+.2} %), balance {balance:.1e}, {} steps",
+        100.0 * (q_out / q_in - 1.0),
+        sim.steps
+    );
+    assert!((q_meas_in / q_in - 1.0).abs() < 1e-12, "the inflow is U × span");
+    assert!((q_out / q_in - 1.0).abs() < 0.005, "outflow {q_out} vs inflow {q_in}");
+    assert!(balance < 1e-10, "volume balance {balance:e}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Reservoir level
+
+/// A 0.5 × 0.5 m box, 32² (h = 15.6 mm), water `start` deep, the right side open onto a
+/// reservoir at `level`; the level in the box, Σφ h² / width, over time.
+fn reservoir(start: f64, level: f64) -> (Vec<(f64, f64)>, f64) {
+    let text = format!(
+        "[domain]\nsize = [0.5, 0.5]\ngravity = [0.0, -9.81]\n\
+         [time]\nend = 6.0\noutput_interval = 0.05\n\
+         [fluid]\ncells = [32, 32]\nwalls = \"no-slip\"\n\
+         liquid = {{ density = 1000.0, viscosity = 1e-3 }}\ngas = {{ density = 1.0, viscosity = 1.8e-5 }}\n\
+         [[fluid.liquid_boxes]]\nmin = [0.0, 0.0]\nmax = [0.5, {start}]\n\
+         [fluid.boundaries]\nright = {{ kind = \"open\", level = {level} }}\n"
+    );
+    let loaded = common::load_text(&text, &[]);
+    let (_, frames) = common::run(&loaded);
+    let v0 = frames[0].liquid_volume.unwrap();
+    let balance = balance_error(&frames, v0);
+    (
+        frames.iter().map(|f| (f.t, f.liquid_volume.unwrap() / 0.5)).collect(),
+        balance,
+    )
+}
+
+#[test]
+fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
+    let h = 0.5 / 32.0;
+    for (start, level) in [(0.3, 0.2), (0.15, 0.25)] {
+        let (levels, balance) = reservoir(start, level);
+        let late: Vec<f64> = levels.iter().filter(|(t, _)| *t >= 4.0).map(|l| l.1).collect();
+        let (lo, hi) = late
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        let last = levels.last().unwrap().1;
+        // the first time the level is within a quarter cell, and the largest departure after 4 s
+        let reached = levels.iter().find(|l| (l.1 - level).abs() < 0.25 * h).map(|l| l.0);
+        let worst = (lo - level).abs().max((hi - level).abs());
+        eprintln!(
+            "reservoir {start} → {level} m: within a quarter cell from t = {reached:?} s; at 6 s \
+             {last:.5} m ({:+.3} cells); over 4–6 s within [{lo:.5}, {hi:.5}], at most {:.3} \
+             cells off; balance {balance:.1e}",
+            (last - level) / h,
+            worst / h
+        );
+        // Sloshing periods are about 0.7 s: after 4 s the level stays within a quarter cell.
+        assert!(worst < 0.25 * h, "level {lo}..{hi} over 4–6 s, target {level}");
+        assert!(balance < 1e-10, "volume balance {balance:e}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Stress: an inflow into the dam break's box with an open top
+
+#[test]
+fn an_inflow_into_the_dam_break_box_with_an_open_top_stays_stable_and_balanced() {
+    let loaded = common::load(
+        "dambreak",
+        &[
+            "fluid.cells=[64,64]",
+            "time.end=2.0",
+            "time.output_interval=0.02",
+            "fluid.boundaries.left={kind=\"inflow\", velocity=0.5, span=[0.1, 0.3]}",
+            "fluid.boundaries.top={kind=\"open\"}",
+        ],
+    );
+    let (sim, frames) = common::run(&loaded);
+    let v0 = frames[0].liquid_volume.unwrap();
+    let balance = balance_error(&frames, v0);
+    let f = sim.fluid.as_ref().unwrap();
+    let (lo, hi) = f.phi_range();
+    let worst = frames.iter().map(|f| f.max_liquid_speed.unwrap()).fold(0.0, f64::max);
+    let last = frames.last().unwrap();
+    eprintln!(
+        "dam break + inflow 0.5 m/s, open top, 64² to 2 s: {} steps, liquid in {:.4} m², out \
+         {:.4} m², φ in [{lo:.1e}, {:.1e}], largest liquid speed {worst:.2} m/s, balance {balance:.1e}",
+        sim.steps,
+        last.liquid_in.unwrap(),
+        last.liquid_out.unwrap(),
+        hi - 1.0
+    );
+    assert!((last.liquid_in.unwrap() - 0.5 * 0.2 * 2.0).abs() < 1e-12);
+    assert!(balance < 1e-10, "volume balance {balance:e}");
+    assert!(lo > -1e-12 && hi < 1.0 + 1e-12, "φ in [{lo}, {hi}]");
+    assert!(worst < 10.0, "liquid speed {worst}");
+}
