@@ -239,3 +239,75 @@ fn an_inflow_into_the_dam_break_box_with_an_open_top_stays_stable_and_balanced()
     assert!(lo > -1e-12 && hi < 1.0 + 1e-12, "φ in [{lo}, {hi}]");
     assert!(worst < 10.0, "liquid speed {worst}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Bad input
+
+const BASE: &str = "[domain]\nsize = [1.0, 0.5]\ngravity = [0.0, -9.81]\n\
+    [time]\nend = 0.1\noutput_interval = 0.05\n\
+    [fluid]\ncells = [32, 16]\nliquid = { density = 1000.0 }\ngas = { density = 1.0 }\n\
+    [fluid.boundaries]\n";
+
+/// The case `BASE` + `sides` must be refused with a message containing every needle.
+fn refused(sides: &str, needles: &[&str]) {
+    let text = format!("{BASE}{sides}");
+    let err = sieveflow::case::load_str("bad.toml", &text, &[])
+        .err()
+        .unwrap_or_else(|| panic!("accepted:\n{sides}"))
+        .to_string();
+    for n in needles {
+        assert!(err.contains(n), "{sides}\n→ {err}\n(missing {n:?})");
+    }
+}
+
+#[test]
+fn bad_boundaries_are_refused_naming_the_key() {
+    let open = "right = { kind = \"open\" }\n";
+    refused(&format!("{open}right = {{ kind = \"wall\" }}\n"), &["bad.toml:", "right"]);
+    refused("left = { kind = \"outflow\" }\n", &["fluid.boundaries.left.kind", "inflow"]);
+    refused("left = { kind = \"open\", speed = 1.0 }\n", &["speed", "velocity"]);
+    for v in ["0.0", "-0.3", "nan", "inf"] {
+        refused(
+            &format!("{open}left = {{ kind = \"inflow\", velocity = {v} }}\n"),
+            &["fluid.boundaries.left.velocity", "> 0"],
+        );
+    }
+    refused(&format!("{open}left = {{ kind = \"inflow\" }}\n"), &["left.velocity", "missing"]);
+    for span in ["[0.1, 0.6]", "[-0.1, 0.2]", "[0.3, 0.2]", "[0.2, 0.2]"] {
+        refused(
+            &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, span = {span} }}\n"),
+            &["fluid.boundaries.left.span", "0.5"],
+        );
+    }
+    refused(
+        &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, span = [0.1, 0.11] }}\n"),
+        &["left.span", "narrower than one cell"],
+    );
+    refused("top = { kind = \"open\", velocity = 1.0 }\n", &["top.velocity", "takes no"]);
+    refused("bottom = { kind = \"wall\", span = [0.0, 1.0] }\n", &["bottom.span", "takes no"]);
+    refused(
+        &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, level = 0.2 }}\n"),
+        &["left.level", "takes no"],
+    );
+    refused("top = { kind = \"open\", level = 0.2 }\n", &["top.level", "left or right"]);
+    refused("right = { kind = \"open\", level = 0.7 }\n", &["right.level", "(0, 0.5)"]);
+    // 32 cells over 1 m: h = 1/32; at max_dt = 1 ms and CFL ½ the largest speed is 15.6 m/s
+    refused(
+        &format!("{open}left = {{ kind = \"inflow\", velocity = 20.0 }}\n"),
+        &["left.velocity", "CFL", "at most 1.5625e1 m/s", "time.max_dt <="],
+    );
+    refused("left = { kind = \"inflow\", velocity = 0.3 }\n", &["fluid.boundaries.left", "open side"]);
+    // and through the binary: exit code 2, nothing written
+    let dir = common::scratch("open_boundaries_bad_input");
+    let case = dir.join("bad.toml");
+    std::fs::write(&case, format!("{BASE}left = {{ kind = \"inflow\", velocity = -1.0 }}\n{open}")).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sieveflow"))
+        .arg(&case)
+        .arg("--out")
+        .arg(dir.join("run.mcap"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fluid.boundaries.left.velocity"));
+    assert!(!dir.join("run.mcap").exists());
+}

@@ -140,12 +140,23 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 fn syntax_error(text: &str, e: &toml::de::Error) -> CaseError {
+    let mut message = format!("TOML syntax error: {}", e.message().trim());
+    // A key given twice (a side named twice): say which, from the text at the error.
+    if let Some(span) = e.span().filter(|_| message.ends_with("duplicate key")) {
+        let key: String = text[span.start.min(text.len())..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '"' | '.'))
+            .collect();
+        if !key.is_empty() {
+            message += &format!(" `{}`: each key may be given once", key.trim_matches('"'));
+        }
+    }
     CaseError {
         file: String::new(),
         line_col: e.span().map(|s| line_col(text, s.start)),
         key: None,
         from_set: false,
-        message: format!("TOML syntax error: {}", e.message().trim()),
+        message,
     }
 }
 

@@ -272,6 +272,8 @@ mod tests {
                 ("max_speed", Type::Double, true),
                 ("particles", Type::Message, false),
                 ("max_liquid_speed", Type::Double, true),
+                ("liquid_in", Type::Double, true),
+                ("liquid_out", Type::Double, true),
             ],
         );
         check(
