@@ -1,7 +1,7 @@
 //! One fluid step of the dam break at 64² … 512², and the projection alone (the Poisson
 //! solve, warm-started from the previous step's pressure, with its set-up and velocity
 //! correction) on the same states. The per-phase split over a whole run comes from
-//! `cargo run --release --bin fluid_profile`. Numbers: docs/performance.md.
+//! `cargo run --release -p sieveflow-tools --bin fluid_profile`. Numbers: docs/performance.md.
 use criterion::measurement::WallTime;
 use criterion::{
     criterion_group, criterion_main, BatchSize, BenchmarkGroup, BenchmarkId, Criterion, Throughput,

@@ -1,4 +1,4 @@
-//! Phase timing of the dam break: cargo run --release --bin fluid_profile -- N T_END [KEY=VALUE...]
+//! Phase timing of the dam break: cargo run --release -p sieveflow-tools --bin fluid_profile -- N T_END [KEY=VALUE...]
 //! (wall time, per-cell cost, CG iterations, max speed and max liquid speed, volume drift,
 //! front error). Environment: WHERE=1 prints where the largest speed is every EVERY steps
 //! (default 100) from t = AFTER on (default 0); PATCH=k adds the φ and cell velocities of the

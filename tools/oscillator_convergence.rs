@@ -1,7 +1,7 @@
 //! Error of the paper's Section 3 oscillator against its analytical solution, for both
 //! cases and both treatments of the Eq. 7 spring, at several time steps, with run time.
 //!
-//!   cargo run --release --bin oscillator_convergence
+//!   cargo run --release -p sieveflow-tools --bin oscillator_convergence
 //!
 //! Every step is an output frame (time.output_interval = dt), so the error is the maximum
 //! over every step of |(x, y) − (x, y)_exact| over 2 s (5.2 natural periods), over r(0).

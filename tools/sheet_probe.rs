@@ -1,5 +1,5 @@
 //! The gas beside a fast liquid sheet (docs/validation.md, stress: the dam break's run-up
-//! jet alone): cargo run --release --bin sheet_probe -- N [KEY=VALUE...]
+//! jet alone): cargo run --release -p sieveflow-tools --bin sheet_probe -- N [KEY=VALUE...]
 //!
 //! A sheet 0.01 m thick against the right wall (0.2 ≤ y ≤ 0.5 m) starts at V = 7 m/s upward,
 //! interface faces included, without gravity, and runs for 0.03 s on N² cells. Prints the

@@ -1,7 +1,7 @@
 //! Run time against error (issue 7): the settings a case can be run at, what each costs and
 //! how far it lands from a reference.
 //!
-//!   cargo run --release --bin study -- [--only osc|dam|fig3|skip] [--fine] [--png FILE]
+//!   cargo run --release -p sieveflow-tools --bin study -- [--only osc|dam|fig3|skip] [--fine] [--png FILE]
 //!
 //! (a) the Section 3 oscillator (`oscillator_c1`, `oscillator_c4`) across time steps:
 //!     max |x − x_exact|/r(0) over every step against wall time;

@@ -1,21 +1,41 @@
-//! Shared by the integration tests: load a case by name, run it, keep the frames.
+//! Shared by the integration tests (and by the tools' tests, which include this file by
+//! path): the repository's folders, cases, runs in-process and through the binary, scratch
+//! folders, reading a recording back, a synthetic recording with fluid grids.
 #![allow(dead_code)]
 
 use sieveflow::case::{self, LoadedCase};
+use sieveflow::record::grid::FluidFields;
+use sieveflow::record::{Outcome, Recorder};
 use sieveflow::sim::{FrameSink, Simulation, Stop};
 use sieveflow::summary::Frame;
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
 use std::sync::atomic::AtomicBool;
 
+/// The repository (the folder with `cases/`): the package's own folder for the simulator's
+/// tests, its parent for the tools' (tools/).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .find(|d| d.join("cases").is_dir())
+        .expect("the repository's cases/ folder")
+        .to_path_buf()
+}
+
+/// `cases/<name>.toml`.
 pub fn case_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(format!("{name}.toml"))
+    root().join("cases").join(format!("{name}.toml"))
 }
 
 pub fn load(name: &str, sets: &[&str]) -> LoadedCase {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    case::load(&case_path(name), &sets).unwrap_or_else(|e| panic!("{e}"))
+    load_sets(name, &sets)
+}
+
+/// [`load`] with owned `--set` values.
+pub fn load_sets(name: &str, sets: &[String]) -> LoadedCase {
+    case::load(&case_path(name), sets).unwrap_or_else(|e| panic!("{e}"))
 }
 
 pub fn load_text(text: &str, sets: &[&str]) -> LoadedCase {
@@ -38,4 +58,192 @@ pub fn run(loaded: &LoadedCase) -> (Simulation, Vec<Frame>) {
     let r: Result<(), Stop> = sim.run(&mut frames, &AtomicBool::new(false));
     r.unwrap_or_else(|e| panic!("run stopped: {e:?}"));
     (sim, frames.0)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scratch folders and the binary
+
+/// `<target>/tmp/<test file>/<name>`, not created (the test file: this crate's name).
+pub fn scratch_path(name: &str) -> PathBuf {
+    let test = module_path!().split("::").next().unwrap();
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join(test).join(name)
+}
+
+/// A fresh, empty folder for one test: [`scratch_path`], emptied and created.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = scratch_path(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// No temporary files left beside the outputs.
+pub fn assert_no_temp_files(dir: &Path) {
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left in {dir:?}: {left:?}");
+}
+
+/// The `sieveflow` binary (cargo builds it for the simulator package's tests only).
+pub fn bin() -> &'static str {
+    option_env!("CARGO_BIN_EXE_sieveflow").expect("the sieveflow binary: a test of the sieveflow package")
+}
+
+/// A command running the binary, stdin closed.
+pub fn sieveflow_command() -> Command {
+    let mut cmd = Command::new(bin());
+    cmd.stdin(Stdio::null());
+    cmd
+}
+
+/// Runs the binary in `dir` with `args` and waits for it.
+pub fn sieveflow(dir: &Path, args: &[&str]) -> Output {
+    sieveflow_command()
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run sieveflow")
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading a recording back: the mcap crate's reader, never the writer's state
+
+pub struct Msg {
+    pub topic: String,
+    /// The channel's message encoding.
+    pub encoding: String,
+    /// The schema's name (its data: [`Recording::schemas`]).
+    pub schema: String,
+    pub log_time: u64,
+    pub publish_time: u64,
+    pub data: Vec<u8>,
+}
+
+pub struct Recording {
+    pub summary: mcap::Summary,
+    /// The metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Every schema by name: (encoding, data).
+    pub schemas: BTreeMap<String, (String, Vec<u8>)>,
+    pub messages: Vec<Msg>,
+}
+
+impl Recording {
+    pub fn topic(&self, topic: &str) -> Vec<&Msg> {
+        self.messages.iter().filter(|m| m.topic == topic).collect()
+    }
+
+    /// The `sieveflow.run` metadata record (status, failure, ...).
+    pub fn run(&self) -> &BTreeMap<String, String> {
+        &self.metadata["sieveflow.run"]
+    }
+}
+
+/// Reads a finished MCAP file: it must have a footer and a summary (statistics, indexes),
+/// every channel a schema, and the summary's counts must agree with the messages.
+pub fn read_mcap(path: &Path) -> Recording {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("read {path:?}: {e}"));
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap_or_else(|e| panic!("{path:?}: {e}"))
+        .unwrap_or_else(|| panic!("{path:?}: no summary section, the file was not finished"));
+    mcap::read::footer(&bytes).expect("footer");
+    let mut metadata = BTreeMap::new();
+    for index in &summary.metadata_indexes {
+        let m = mcap::read::metadata(&bytes, index).expect("metadata record");
+        metadata.insert(m.name, m.metadata);
+    }
+    let mut schemas = BTreeMap::new();
+    let mut messages = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("message stream") {
+        let m = m.expect("a message");
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
+        schemas
+            .entry(schema.name.clone())
+            .or_insert_with(|| (schema.encoding.clone(), schema.data.to_vec()));
+        messages.push(Msg {
+            topic: m.channel.topic.clone(),
+            encoding: m.channel.message_encoding.clone(),
+            schema: schema.name.clone(),
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+            data: m.data.into_owned(),
+        });
+    }
+    let stats = summary.stats.as_ref().expect("statistics");
+    assert_eq!(stats.message_count as usize, messages.len());
+    for (id, n) in &stats.channel_message_counts {
+        let topic = &summary.channels[id].topic;
+        let got = messages.iter().filter(|m| &m.topic == topic).count();
+        assert_eq!(got as u64, *n, "{topic}: count in the summary");
+    }
+    Recording {
+        summary,
+        metadata,
+        schemas,
+        messages,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A synthetic recording with fluid grids
+
+/// A smooth synthetic field with distinct values in every cell, different along x and y.
+pub fn synthetic(nx: usize, ny: usize, h: f64, f: impl Fn(f64, f64) -> f64) -> Vec<f64> {
+    let mut v = vec![0.0; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            v[j * nx + i] = f((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
+        }
+    }
+    v
+}
+
+/// Writes a recording of the oscillator case at t = 0 with synthetic fluid fields, as the
+/// fluid solver will hand them over: a liquid column in the left 0.3 m up to 0.6 m.
+/// Returns h and the fields (φ, p, α, u, v).
+pub fn synthetic_fluid_recording(out: &Path, nx: usize, ny: usize) -> (f64, [Vec<f64>; 5]) {
+    let loaded = load("oscillator_c4", &[]);
+    let h = loaded.scene.size[0] / nx as f64;
+    assert!((h * ny as f64 - loaded.scene.size[1]).abs() < 1e-12);
+    let phi = synthetic(nx, ny, h, |x, y| if x < 0.3 && y < 0.6 { 1.0 } else { 0.0 });
+    let p = synthetic(nx, ny, h, |x, y| 1000.0 * 9.81 * (0.6 - y).max(0.0) + x);
+    let alpha = synthetic(nx, ny, h, |x, y| {
+        (1.0 - 10.0 * ((x - 0.6).hypot(y - 0.5) - 0.05).max(0.0)).max(0.0)
+    });
+    let u = synthetic(nx, ny, h, |x, y| x + 2.0 * y);
+    let v = synthetic(nx, ny, h, |x, y| -3.0 * x + y * y);
+    let sim = Simulation::new(loaded.scene.clone());
+    let mut rec = Recorder::create(out, &loaded).unwrap();
+    let frame = sim.frame();
+    rec.frame(&sim, &frame);
+    rec.log_fluid(
+        frame.t,
+        &FluidFields {
+            nx,
+            ny,
+            h,
+            liquid_fraction: &phi,
+            pressure: &p,
+            solid_fraction: &alpha,
+            u: &u,
+            v: &v,
+        },
+    );
+    rec.set_outcome(&Outcome {
+        status: "completed".into(),
+        failure: None,
+        end_time: 0.0,
+        steps: 0,
+    })
+    .unwrap();
+    rec.finish().unwrap();
+    (h, [phi, p, alpha, u, v])
 }
