@@ -2,9 +2,10 @@
 //! the line and saying what would be valid, no panic, and no output file. Then a property
 //! test: no case text and no `--set` value makes `case::load_str` panic.
 
+mod common;
+
+use common::{scratch, scratch_path};
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// A valid case with one particle of each kind, so every table is exercised.
 const BASE: &str = r#"title = "bad-input base"
@@ -54,15 +55,6 @@ fn line_of(text: &str, needle: &str) -> usize {
     text[..i].matches('\n').count() + 1
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("bad_input")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 struct Outcome {
     code: Option<i32>,
     stdout: String,
@@ -78,7 +70,7 @@ fn run(name: &str, text: Option<&str>, sets: &[&str]) -> Outcome {
     if let Some(t) = text {
         std::fs::write(dir.join("case.toml"), t).unwrap();
     }
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sieveflow"));
+    let mut cmd = common::sieveflow_command();
     cmd.current_dir(&dir).arg("case.toml").args([
         "--out",
         "res/run.mcap",
@@ -136,12 +128,6 @@ fn the_base_case_runs_and_writes_both_outputs() {
     assert_eq!(o.left_behind, ["res"]);
     let dir = scratch_path("control").join("res");
     assert!(dir.join("run.mcap").is_file() && dir.join("run.json").is_file());
-}
-
-fn scratch_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("bad_input")
-        .join(name)
 }
 
 #[test]
@@ -503,7 +489,7 @@ fn a_missing_case_file_is_rejected() {
 fn bad_input_with_the_default_output_path_writes_nothing() {
     let dir = scratch("default_out");
     std::fs::write(dir.join("case.toml"), edit("end = 0.01", "end = -0.01")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_sieveflow"))
+    let out = common::sieveflow_command()
         .current_dir(&dir)
         .arg("case.toml")
         .output()

@@ -1,26 +1,20 @@
 //! The command line's output channels: the report on stdout, the progress bar on stderr
 //! only when stderr is a terminal, and `--quiet` silencing both.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::scratch;
+use std::path::Path;
 use std::process::Command;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn case() -> String {
-    format!("{}/cases/oscillator_c4.toml", env!("CARGO_MANIFEST_DIR"))
+    common::case_path("oscillator_c4").display().to_string()
 }
 
 #[test]
 fn without_a_terminal_there_is_no_progress_bar_and_quiet_prints_nothing() {
     let dir = scratch("pipes");
-    let out = Command::new(env!("CARGO_BIN_EXE_sieveflow"))
+    let out = common::sieveflow_command()
         .current_dir(&dir)
         .args([&case(), "--summary", "s.json"])
         .output()
@@ -39,7 +33,7 @@ fn without_a_terminal_there_is_no_progress_bar_and_quiet_prints_nothing() {
     assert!(stdout.contains("summary:   s.json"), "{stdout}");
     assert!(dir.join("out/oscillator_c4.mcap").is_file() && dir.join("s.json").is_file());
 
-    let out = Command::new(env!("CARGO_BIN_EXE_sieveflow"))
+    let out = common::sieveflow_command()
         .current_dir(&dir)
         .args([&case(), "--quiet", "--out", "q.mcap"])
         .output()
@@ -52,7 +46,7 @@ fn without_a_terminal_there_is_no_progress_bar_and_quiet_prints_nothing() {
 /// Runs the binary under `script(1)`, which gives it a pseudo-terminal for stdout and
 /// stderr; returns what it printed, or None when `script` is not installed.
 fn on_a_terminal(dir: &Path, args: &str) -> Option<String> {
-    let bin = env!("CARGO_BIN_EXE_sieveflow");
+    let bin = common::bin();
     let out = Command::new("script")
         .current_dir(dir)
         .args(["-qec", &format!("{bin} {} {args}", case()), "/dev/null"])

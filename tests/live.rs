@@ -8,6 +8,8 @@
 //! WebSocket protocol, subprotocol `foxglove.sdk.v1`), so the test adds no dependency.
 #![cfg(feature = "live")]
 
+mod common;
+
 use foxglove::messages::SceneUpdate;
 use prost::Message;
 use sieveflow::record::metrics::decoded;
@@ -18,8 +20,6 @@ use std::net::TcpStream;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_sieveflow");
 
 struct Ws {
     stream: TcpStream,
@@ -121,8 +121,8 @@ impl Ws {
 }
 
 fn spawn_live(out: &Path) -> (Child, u16) {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/oscillator_c4.toml");
-    let mut child = Command::new(BIN)
+    let case = common::case_path("oscillator_c4");
+    let mut child = common::sieveflow_command()
         .arg(&case)
         .args([
             "--set",
@@ -134,7 +134,6 @@ fn spawn_live(out: &Path) -> (Child, u16) {
             "--out",
         ])
         .arg(out)
-        .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -158,9 +157,7 @@ fn spawn_live(out: &Path) -> (Child, u16) {
 
 #[test]
 fn a_websocket_client_receives_the_recorded_frames() {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("live");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("live");
     let out = dir.join("live.mcap");
     let (mut child, port) = spawn_live(&out);
     let mut ws = Ws::connect(port);
@@ -249,12 +246,10 @@ fn a_websocket_client_receives_the_recorded_frames() {
     assert!(kill.success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(1));
-    let bytes = std::fs::read(&out).unwrap();
-    assert!(mcap::Summary::read(&bytes).unwrap().is_some(), "finished");
+    // (read_mcap: a finished file, with its summary)
     let mut recorded: HashMap<(String, u64), Vec<u8>> = HashMap::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        recorded.insert((m.channel.topic.clone(), m.log_time), m.data.into_owned());
+    for m in common::read_mcap(&out).messages {
+        recorded.insert((m.topic, m.log_time), m.data);
     }
     for (topic, got) in [("/scene", &scenes), ("/metrics", &metrics)] {
         for (t, data) in got {

@@ -4,21 +4,12 @@
 //!
 //! Errors are the distance |(x, y) − (x, y)_exact| of the centre, which bounds |r − r_exact|.
 
-use sieveflow::case::{self, LoadedCase, SpringIntegrator};
+mod common;
+
+use sieveflow::case::{LoadedCase, SpringIntegrator};
 use sieveflow::sim::{FrameSink, Simulation};
 use sieveflow::summary::Frame;
-use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
-
-fn case_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(format!("{name}.toml"))
-}
-
-fn load(name: &str, sets: &[String]) -> LoadedCase {
-    case::load(&case_path(name), sets).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// r(t) = r(0) e^(−ζωt) [cos(ω_d t) + ζ/√(1−ζ²) sin(ω_d t)] (method.md), written out here
 /// rather than taken from the library, so the test does not check the code against itself.
@@ -85,7 +76,7 @@ fn section3_cases_are_the_papers() {
         ("oscillator_c1", inv_sqrt2),
         ("oscillator_c4", inv_sqrt2 / 4.0),
     ] {
-        let l = load(name, &[]);
+        let l = common::load_sets(name, &[]);
         let p = &l.scene.particles[0];
         let s = p.spring.unwrap();
         let m = p.mass();
@@ -107,7 +98,7 @@ fn section3_cases_are_the_papers() {
 #[test]
 fn section3_cases_match_the_analytical_solution_at_their_defaults() {
     for name in ["oscillator_c1", "oscillator_c4"] {
-        let (err, periods) = max_error(&load(name, &[]));
+        let (err, periods) = max_error(&common::load_sets(name, &[]));
         eprintln!("{name}: max error {err:.3e} r(0) over {periods:.2} periods");
         assert!(periods >= 5.0, "{name}: only {periods} periods");
         assert!(err <= 1e-4, "{name}: max error {err:e} r(0) > 1e-4 r(0)");
@@ -121,7 +112,7 @@ fn exact_spring_path_is_fourth_order() {
     for name in ["oscillator_c1", "oscillator_c4"] {
         let e: Vec<f64> = [4e-3, 2e-3, 1e-3]
             .iter()
-            .map(|&dt| max_error(&load(name, &with_dt("exact", dt))).0)
+            .map(|&dt| max_error(&common::load_sets(name, &with_dt("exact", dt))).0)
             .collect();
         for w in e.windows(2) {
             let order = (w[0] / w[1]).log2();
@@ -140,8 +131,8 @@ fn exact_spring_path_is_fourth_order() {
 #[test]
 fn rapier_joint_path_is_first_order_and_misses_the_tolerance() {
     for name in ["oscillator_c1", "oscillator_c4"] {
-        let e1 = max_error(&load(name, &with_dt("rapier-joint", 1e-3))).0;
-        let e2 = max_error(&load(name, &with_dt("rapier-joint", 5e-4))).0;
+        let e1 = max_error(&common::load_sets(name, &with_dt("rapier-joint", 1e-3))).0;
+        let e2 = max_error(&common::load_sets(name, &with_dt("rapier-joint", 5e-4))).0;
         let ratio = e1 / e2;
         eprintln!("rapier-joint {name}: {e1:.3e} -> {e2:.3e}, ratio {ratio:.3}");
         assert!((1.8..=2.2).contains(&ratio), "{name}: ratio {ratio}");
@@ -183,7 +174,7 @@ fn orbit(zeta: f64) -> Vec<String> {
 
 #[test]
 fn tangential_motion_with_rest_length_damped_energy_decays_monotonically() {
-    let h = energies(&load("oscillator_c4", &orbit(0.1767767)));
+    let h = energies(&common::load_sets("oscillator_c4", &orbit(0.1767767)));
     let (e0, l0) = (h[0].1, h[0].2);
     let mut worst_rise: f64 = 0.0;
     for w in h.windows(2) {
@@ -212,7 +203,7 @@ fn tangential_motion_with_rest_length_damped_energy_decays_monotonically() {
 
 #[test]
 fn tangential_motion_with_rest_length_undamped_energy_is_conserved() {
-    let h = energies(&load("oscillator_c4", &orbit(0.0)));
+    let h = energies(&common::load_sets("oscillator_c4", &orbit(0.0)));
     let e0 = h[0].1;
     let drift = h.iter().map(|x| (x.1 - e0).abs()).fold(0.0, f64::max) / e0;
     let l_drift = h.iter().map(|x| (x.2 - h[0].2).abs()).fold(0.0, f64::max) / h[0].2.abs();
@@ -233,7 +224,7 @@ fn undamped_orbit_without_rest_length_is_the_exact_ellipse() {
         "particles[0].velocity=[0.0, 0.5]".into(),
         "time.output_interval=1e-3".into(),
     ];
-    let l = load("oscillator_c1", &sets);
+    let l = common::load_sets("oscillator_c1", &sets);
     let p = &l.scene.particles[0];
     let (a, k, m) = (p.anchor.unwrap(), p.spring.unwrap().stiffness, p.mass());
     let w = (k / m).sqrt();

@@ -101,7 +101,9 @@ fn direct(t: &[(usize, usize, f64)], b: &[f64]) -> Vec<f64> {
     // Duplicate (row, col) entries are summed.
     let a = SparseColMat::<usize, f64>::try_new_from_triplets(n - 1, n - 1, &reduced)
         .expect("triplets");
-    let llt = a.sp_cholesky(Side::Lower).expect("SPD once one cell is pinned");
+    let llt = a
+        .sp_cholesky(Side::Lower)
+        .expect("SPD once one cell is pinned");
     let solve = |r: &[f64]| {
         let mut x = Mat::<f64>::from_fn(n - 1, 1, |k, _| r[k + 1]);
         llt.solve_in_place(x.as_mut());
@@ -128,10 +130,20 @@ fn condition(t: &[(usize, usize, f64)], n: usize) -> f64 {
     for &(r, c, v) in t {
         dense[(r, c)] += v;
     }
-    let eig = dense.self_adjoint_eigenvalues(Side::Lower).expect("eigenvalues");
+    let eig = dense
+        .self_adjoint_eigenvalues(Side::Lower)
+        .expect("eigenvalues");
     let scale = eig[n - 1];
-    assert!(eig[0].abs() < 1e-12 * scale, "λ_1 = {} not the null mode", eig[0]);
-    assert!(eig[1] > 1e-12 * scale, "λ_2 = {}: a disconnected cell", eig[1]);
+    assert!(
+        eig[0].abs() < 1e-12 * scale,
+        "λ_1 = {} not the null mode",
+        eig[0]
+    );
+    assert!(
+        eig[1] > 1e-12 * scale,
+        "λ_2 = {}: a disconnected cell",
+        eig[1]
+    );
     eig[n - 1] / eig[1]
 }
 
@@ -168,7 +180,10 @@ fn compare(nx: usize, ny: usize) {
         r_cg, solver.last_residual
     );
 
-    assert!(iterations > 0 && iterations < 200, "{iterations} CG iterations");
+    assert!(
+        iterations > 0 && iterations < 200,
+        "{iterations} CG iterations"
+    );
     assert!(
         solver.last_residual <= TOLERANCE,
         "reported residual {:.2e}",

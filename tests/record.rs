@@ -5,131 +5,38 @@
 //! they are installed (`pip install mcap mcap-protobuf-support`). The picture tool's tests
 //! are the tools' package's: tools/tests/picture.rs.
 
+mod common;
+
+use common::{assert_no_temp_files, scratch, Recording};
 use foxglove::messages::{Grid, SceneUpdate};
 use prost::Message;
 use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{DescriptorProto, FileDescriptorSet};
-use sieveflow::record::grid::{self, FluidFields};
+use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded;
-use sieveflow::record::{sim_nanos, Recorder};
-use sieveflow::sim::{FrameSink, Simulation};
-use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use sieveflow::record::sim_nanos;
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_sieveflow");
-
-fn case(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(name)
-}
-
-/// A fresh, empty directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("record")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run sieveflow")
-}
-
-/// No temporary files left beside the outputs.
-fn assert_no_temp_files(dir: &Path) {
-    let left: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".tmp-"))
-        .collect();
-    assert!(left.is_empty(), "temporary files left in {dir:?}: {left:?}");
-}
 
 // ---------------------------------------------------------------------------------------------
 // An independent reading of a file: the mcap crate's reader, and a protobuf walker driven by
 // the schema stored in the file.
 
-struct Msg {
-    topic: String,
-    schema: String,
-    log_time: u64,
-    publish_time: u64,
-    data: Vec<u8>,
-}
-
-struct Read {
-    summary: mcap::Summary,
-    metadata: BTreeMap<String, BTreeMap<String, String>>,
-    messages: Vec<Msg>,
-}
-
-impl Read {
-    fn topic(&self, topic: &str) -> Vec<&Msg> {
-        self.messages.iter().filter(|m| m.topic == topic).collect()
+/// Reads a finished MCAP file back ([`common::read_mcap`]: footer, summary, counts) and
+/// decodes every message against the schema stored in the file, not against our own types.
+fn read(path: &Path) -> Recording {
+    let r = common::read_mcap(path);
+    for m in &r.messages {
+        assert_eq!(m.encoding, "protobuf", "{}", m.topic);
+        let (encoding, data) = &r.schemas[&m.schema];
+        assert_eq!(encoding, "protobuf", "{}", m.topic);
+        let fds = FileDescriptorSet::decode(&data[..]).expect("schema is a descriptor set");
+        walk(&fds, &m.schema, &m.data)
+            .unwrap_or_else(|e| panic!("{} ({}): {e}", m.topic, m.schema));
     }
-}
-
-/// Reads a finished MCAP file: it must have a summary (footer, statistics, indexes).
-fn read(path: &Path) -> Read {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("read {path:?}: {e}"));
-    let summary = mcap::Summary::read(&bytes)
-        .unwrap_or_else(|e| panic!("{path:?}: {e}"))
-        .unwrap_or_else(|| panic!("{path:?}: no summary section, the file was not finished"));
-    mcap::read::footer(&bytes).expect("footer");
-    let mut metadata = BTreeMap::new();
-    for index in &summary.metadata_indexes {
-        let m = mcap::read::metadata(&bytes, index).expect("metadata record");
-        metadata.insert(m.name, m.metadata);
-    }
-    let mut messages = Vec::new();
-    for m in mcap::MessageStream::new(&bytes).expect("message stream") {
-        let m = m.expect("a message");
-        let schema = m
-            .channel
-            .schema
-            .as_ref()
-            .expect("every channel has a schema");
-        assert_eq!(
-            m.channel.message_encoding, "protobuf",
-            "{}",
-            m.channel.topic
-        );
-        assert_eq!(schema.encoding, "protobuf", "{}", m.channel.topic);
-        // Every message against the schema in the file, not against our own types.
-        let fds = FileDescriptorSet::decode(&schema.data[..]).expect("schema is a descriptor set");
-        walk(&fds, &schema.name, &m.data)
-            .unwrap_or_else(|e| panic!("{} ({}): {e}", m.channel.topic, schema.name));
-        messages.push(Msg {
-            topic: m.channel.topic.clone(),
-            schema: schema.name.clone(),
-            log_time: m.log_time,
-            publish_time: m.publish_time,
-            data: m.data.into_owned(),
-        });
-    }
-    // The summary's statistics agree with what is in the chunks.
-    let stats = summary.stats.as_ref().expect("statistics");
-    assert_eq!(stats.message_count as usize, messages.len());
-    for (id, n) in &stats.channel_message_counts {
-        let topic = &summary.channels[id].topic;
-        let got = messages.iter().filter(|m| &m.topic == topic).count();
-        assert_eq!(got as u64, *n, "{topic}: count in the summary");
-    }
-    Read {
-        summary,
-        metadata,
-        messages,
-    }
+    r
 }
 
 /// All message types of a descriptor set by full name (`package.Outer.Inner`).
@@ -285,7 +192,7 @@ fn stamp_ns(ts: &Option<foxglove::messages::Timestamp>) -> u64 {
 }
 
 /// Checks what every sieveflow recording holds; returns the frame times [ns].
-fn check_common(r: &Read, case_path: &Path, status: &str) -> Vec<u64> {
+fn check_common(r: &Recording, case_path: &Path, status: &str) -> Vec<u64> {
     let meta = &r.metadata["sieveflow.case"];
     assert_eq!(meta["sieveflow_version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(meta["case_path"], case_path.display().to_string());
@@ -391,15 +298,18 @@ fn oscillator_recording_reads_back_and_decodes() {
     let dir = scratch("oscillator");
     let out = dir.join("osc.mcap");
     let summary = dir.join("osc.json");
-    let case_path = case("oscillator_c4.toml");
-    let o = run(&[
-        case_path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--summary",
-        summary.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let case_path = common::case_path("oscillator_c4");
+    let o = common::sieveflow(
+        &dir,
+        &[
+            case_path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--summary",
+            summary.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r = read(&out);
     let times = check_common(&r, &case_path, "completed");
@@ -447,12 +357,15 @@ fn oscillator_recording_reads_back_and_decodes() {
     let stored = dir.join("stored.toml");
     std::fs::write(&stored, &r.metadata["sieveflow.case"]["case_toml"]).unwrap();
     let again = dir.join("again.mcap");
-    let o = run(&[
-        stored.to_str().unwrap(),
-        "--out",
-        again.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = common::sieveflow(
+        &dir,
+        &[
+            stored.to_str().unwrap(),
+            "--out",
+            again.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert!(o.status.success());
     let r2 = read(&again);
     assert_eq!(r2.messages.len(), r.messages.len());
@@ -469,17 +382,20 @@ fn oscillator_recording_reads_back_and_decodes() {
 fn a_fluid_run_records_its_grids_every_frame() {
     let dir = scratch("dambreak");
     let out = dir.join("db.mcap");
-    let case_path = case("dambreak.toml");
-    let o = run(&[
-        case_path.to_str().unwrap(),
-        "--set",
-        "fluid.cells=[32, 32]",
-        "--set",
-        "time.end=0.05",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let case_path = common::case_path("dambreak");
+    let o = common::sieveflow(
+        &dir,
+        &[
+            case_path.to_str().unwrap(),
+            "--set",
+            "fluid.cells=[32, 32]",
+            "--set",
+            "time.end=0.05",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r = read(&out);
     let times = check_common(&r, &case_path, "completed");
@@ -518,17 +434,20 @@ fn a_fluid_run_records_its_grids_every_frame() {
 fn set_overrides_are_stored_in_the_recording() {
     let dir = scratch("set");
     let out = dir.join("set.mcap");
-    let case_path = case("oscillator_c1.toml");
-    let o = run(&[
-        case_path.to_str().unwrap(),
-        "--set",
-        "time.end=0.5",
-        "--set",
-        "trapping.stiffness=2.5e4",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let case_path = common::case_path("oscillator_c1");
+    let o = common::sieveflow(
+        &dir,
+        &[
+            case_path.to_str().unwrap(),
+            "--set",
+            "time.end=0.5",
+            "--set",
+            "trapping.stiffness=2.5e4",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert!(o.status.success());
     let r = read(&out);
     check_common(&r, &case_path, "completed");
@@ -543,17 +462,20 @@ fn set_overrides_are_stored_in_the_recording() {
 fn a_failed_run_leaves_a_finished_recording() {
     let dir = scratch("failed");
     let out = dir.join("failed.mcap");
-    let case_path = case("oscillator_c4.toml");
+    let case_path = common::case_path("oscillator_c4");
     // An absurd initial velocity: the run records its initial frame, then stops with a
     // diagnosis naming the particle (its speed, beyond sim::SPEED_LIMIT).
-    let o = run(&[
-        case_path.to_str().unwrap(),
-        "--set",
-        "particles[0].velocity=[1e300, 0.0]",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = common::sieveflow(
+        &dir,
+        &[
+            case_path.to_str().unwrap(),
+            "--set",
+            "particles[0].velocity=[1e300, 0.0]",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert_eq!(o.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -572,8 +494,8 @@ fn a_failed_run_leaves_a_finished_recording() {
 fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
     let dir = scratch("sigint");
     let out = dir.join("long.mcap");
-    let case_path = case("oscillator_c4.toml");
-    let mut child = Command::new(BIN)
+    let case_path = common::case_path("oscillator_c4");
+    let mut child = common::sieveflow_command()
         .args([
             case_path.to_str().unwrap(),
             "--set",
@@ -584,7 +506,6 @@ fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
             out.to_str().unwrap(),
             "--quiet",
         ])
-        .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -633,18 +554,21 @@ fn sigint_leaves_a_finished_recording_with_the_frames_so_far() {
 fn a_rerun_overwrites_the_recording_safely() {
     let dir = scratch("rerun");
     let out = dir.join("run.mcap");
-    let case_path = case("oscillator_c1.toml");
+    let case_path = common::case_path("oscillator_c1");
     // Something that is not a recording is in the way.
     std::fs::write(&out, b"not an mcap file").unwrap();
     for (end, frames) in [("1.0", 201), ("0.25", 51)] {
-        let o = run(&[
-            case_path.to_str().unwrap(),
-            "--set",
-            &format!("time.end={end}"),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let o = common::sieveflow(
+            &dir,
+            &[
+                case_path.to_str().unwrap(),
+                "--set",
+                &format!("time.end={end}"),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let r = read(&out);
         assert_eq!(check_common(&r, &case_path, "completed").len(), frames);
@@ -653,70 +577,20 @@ fn a_rerun_overwrites_the_recording_safely() {
     // The temporary file of another run (here: one killed hard, SIGKILL) is left alone.
     let stale = dir.join(".run.mcap.tmp-1");
     std::fs::write(&stale, b"half a file").unwrap();
-    let o = run(&[
-        case_path.to_str().unwrap(),
-        "--set",
-        "time.end=0.1",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = common::sieveflow(
+        &dir,
+        &[
+            case_path.to_str().unwrap(),
+            "--set",
+            "time.end=0.1",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert!(o.status.success());
     assert_eq!(read(&out).topic("/scene").len(), 21);
     assert!(stale.exists());
-}
-
-/// A smooth synthetic field with distinct values in every cell, different along x and y.
-fn synthetic(nx: usize, ny: usize, h: f64, f: impl Fn(f64, f64) -> f64) -> Vec<f64> {
-    let mut v = vec![0.0; nx * ny];
-    for j in 0..ny {
-        for i in 0..nx {
-            v[j * nx + i] = f((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
-        }
-    }
-    v
-}
-
-/// Writes a recording of the oscillator case at t = 0 with synthetic fluid fields, as the
-/// fluid solver will hand them over: a liquid column in the left 0.3 m up to 0.6 m.
-fn synthetic_fluid_recording(out: &Path, nx: usize, ny: usize) -> (f64, [Vec<f64>; 5]) {
-    let case_path = case("oscillator_c4.toml");
-    let loaded = sieveflow::case::load(&case_path, &[]).unwrap();
-    let h = loaded.scene.size[0] / nx as f64;
-    assert!((h * ny as f64 - loaded.scene.size[1]).abs() < 1e-12);
-    let phi = synthetic(nx, ny, h, |x, y| if x < 0.3 && y < 0.6 { 1.0 } else { 0.0 });
-    let p = synthetic(nx, ny, h, |x, y| 1000.0 * 9.81 * (0.6 - y).max(0.0) + x);
-    let alpha = synthetic(nx, ny, h, |x, y| {
-        (1.0 - 10.0 * ((x - 0.6).hypot(y - 0.5) - 0.05).max(0.0)).max(0.0)
-    });
-    let u = synthetic(nx, ny, h, |x, y| x + 2.0 * y);
-    let v = synthetic(nx, ny, h, |x, y| -3.0 * x + y * y);
-    let sim = Simulation::new(loaded.scene.clone());
-    let mut rec = Recorder::create(out, &loaded).unwrap();
-    let frame = sim.frame();
-    rec.frame(&sim, &frame);
-    rec.log_fluid(
-        frame.t,
-        &FluidFields {
-            nx,
-            ny,
-            h,
-            liquid_fraction: &phi,
-            pressure: &p,
-            solid_fraction: &alpha,
-            u: &u,
-            v: &v,
-        },
-    );
-    rec.set_outcome(&sieveflow::record::Outcome {
-        status: "completed".into(),
-        failure: None,
-        end_time: 0.0,
-        steps: 0,
-    })
-    .unwrap();
-    rec.finish().unwrap();
-    (h, [phi, p, alpha, u, v])
 }
 
 #[test]
@@ -726,7 +600,7 @@ fn fluid_grids_overlay_the_scene() {
     // Not square in cells would need a non-square box; 20 x 20 on the 1 m box, and the layout
     // checks below tell i from j because the fields differ along x and y.
     let (nx, ny) = (20, 20);
-    let (h, [phi, p, alpha, u, v]) = synthetic_fluid_recording(&out, nx, ny);
+    let (h, [phi, p, alpha, u, v]) = common::synthetic_fluid_recording(&out, nx, ny);
     let r = read(&out);
     let expect: [(&str, &[&str], Vec<&Vec<f64>>); 4] = [
         ("/fluid/liquid_fraction", &["liquid_fraction"], vec![&phi]),
@@ -807,15 +681,18 @@ fn foxglove_python_readers_decode_every_message() {
     }
     let dir = scratch("python");
     let osc = dir.join("osc.mcap");
-    let o = run(&[
-        case("oscillator_c4.toml").to_str().unwrap(),
-        "--out",
-        osc.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = common::sieveflow(
+        &dir,
+        &[
+            common::case_path("oscillator_c4").to_str().unwrap(),
+            "--out",
+            osc.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
     assert!(o.status.success());
     let grids = dir.join("grids.mcap");
-    synthetic_fluid_recording(&grids, 20, 20);
+    common::synthetic_fluid_recording(&grids, 20, 20);
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_mcap.py");
     let o = Command::new("python3")
         .arg(&script)
@@ -837,15 +714,18 @@ fn foxglove_python_readers_decode_every_message() {
 fn live_without_the_feature_or_with_a_bad_address_is_bad_input() {
     let dir = scratch("live-flag");
     let out = dir.join("x.mcap");
-    let case_path = case("oscillator_c1.toml");
+    let case_path = common::case_path("oscillator_c1");
     let args = |live: &str| {
-        run(&[
-            case_path.to_str().unwrap(),
-            live,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
+        common::sieveflow(
+            &dir,
+            &[
+                case_path.to_str().unwrap(),
+                live,
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
+        )
     };
     let bad = args("--live=nonsense");
     assert_eq!(bad.status.code(), Some(2));

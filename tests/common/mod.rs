@@ -3,6 +3,8 @@
 //! folders, reading a recording back, a synthetic recording with fluid grids.
 #![allow(dead_code)]
 
+pub mod stress;
+
 use sieveflow::case::{self, LoadedCase};
 use sieveflow::record::grid::FluidFields;
 use sieveflow::record::{Outcome, Recorder};
@@ -90,7 +92,8 @@ pub fn assert_no_temp_files(dir: &Path) {
 
 /// The `sieveflow` binary (cargo builds it for the simulator package's tests only).
 pub fn bin() -> &'static str {
-    option_env!("CARGO_BIN_EXE_sieveflow").expect("the sieveflow binary: a test of the sieveflow package")
+    option_env!("CARGO_BIN_EXE_sieveflow")
+        .expect("the sieveflow binary: a test of the sieveflow package")
 }
 
 /// A command running the binary, stdin closed.

@@ -115,4 +115,3 @@ fn picture_tool_plots_the_oscillator_against_its_solution() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no particle 3"));
 }
-

@@ -1,14 +1,15 @@
 //! Chunk compression of the recording: file size and compression time for none / lz4 / zstd
-//! (docs/performance.md, "Recording"). A measurement, not a check, so it is ignored by default:
+//! (docs/performance.md, "zstd, not lz4"). A measurement, not a check:
 //!
-//!     cargo test --release --test compression -- --ignored --nocapture
-//!     SIEVEFLOW_MCAP=out/fig3.mcap cargo test --release --test compression -- --ignored --nocapture
+//!     cargo run --release -p sieveflow-tools --bin compression                 # synthetic, 100²
+//!     cargo run --release -p sieveflow-tools --bin compression -- --cells 200
+//!     cargo run --release -p sieveflow-tools --bin compression -- out/fig3.mcap
 //!
-//! Without SIEVEFLOW_MCAP it measures a synthetic dam break (SIEVEFLOW_CELLS cells a side,
-//! default 100, 71 frames = 0.35 s at 5 ms): the liquid column collapsing, hydrostatic
-//! pressure plus a dynamic part, smooth velocities, four disks, at full FLOAT32 precision.
-//! Every message of the input is re-written with the `mcap` crate's writer (1 MiB chunks,
-//! default levels) into memory, so only the compression differs.
+//! Without a recording it writes and measures a synthetic dam break (`--cells` N a side,
+//! default 100, 71 frames = 0.35 s at 5 ms, to `out/dam_break_N.mcap`): the liquid column
+//! collapsing, hydrostatic pressure plus a dynamic part, smooth velocities, four disks, at
+//! full FLOAT32 precision. Every message of the input is re-written with the `mcap` crate's
+//! writer (1 MiB chunks, default levels) into memory, so only the compression differs.
 
 use sieveflow::record::grid::FluidFields;
 use sieveflow::record::Recorder;
@@ -18,7 +19,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 fn synthetic_dam_break(out: &Path, n: usize, frames: usize) {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/oscillator_c4.toml");
+    // The repository's cases/, found from the tools' folder.
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/oscillator_c4.toml");
     let loaded = sieveflow::case::load(&case, &[]).unwrap();
     let sim = Simulation::new(loaded.scene.clone());
     let mut rec = Recorder::create(out, &loaded).unwrap();
@@ -77,18 +79,29 @@ fn synthetic_dam_break(out: &Path, n: usize, frames: usize) {
     rec.finish().unwrap();
 }
 
-#[test]
-#[ignore = "a measurement: run with --ignored --nocapture"]
-fn compression_size_and_time() {
-    let input: PathBuf = match std::env::var_os("SIEVEFLOW_MCAP") {
-        Some(p) => p.into(),
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let (mut input, mut n) = (None, 100usize);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--cells" => {
+                n = args
+                    .next()
+                    .and_then(|s| s.parse().ok())
+                    .expect("--cells N: cells a side");
+            }
+            "-h" | "--help" => {
+                println!("usage: compression [RECORDING.mcap] [--cells N]");
+                return;
+            }
+            _ => input = Some(PathBuf::from(a)),
+        }
+    }
+    let input: PathBuf = match input {
+        Some(p) => p,
         None => {
-            let n: usize = std::env::var("SIEVEFLOW_CELLS")
-                .ok()
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(100);
-            let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compression");
-            std::fs::create_dir_all(&dir).unwrap();
+            let dir = Path::new("out");
+            std::fs::create_dir_all(dir).unwrap();
             let p = dir.join(format!("dam_break_{n}.mcap"));
             let started = Instant::now();
             synthetic_dam_break(&p, n, 71);

@@ -1,0 +1,205 @@
+//! Stability under stress (issue 7): randomized scenes as property tests (fluid or none,
+//! disks of both kinds, both contact models): finite, conservative, inside the box and
+//! apart, checked after every step (tests/common/stress.rs). `PROPTEST_CASES=300
+//! STRESS_VERBOSE=1` for a longer search that prints every scene's numbers.
+
+mod common;
+
+use common::stress::{run_checked, Stats, DEM_ALLOWED, RAPIER_ALLOWED};
+use proptest::prelude::*;
+
+#[derive(Debug, Clone)]
+struct RandomDisk {
+    slot: usize,
+    jitter: [f64; 2],
+    trapping: bool,
+    diameter: f64,
+    density: f64,
+    velocity: [f64; 2],
+    log_k: f64,
+    zeta: f64,
+    anchor_offset: [f64; 2],
+}
+
+#[derive(Debug, Clone)]
+struct RandomScene {
+    cells: Option<usize>,
+    rho_gas: f64,
+    mu: f64,
+    no_slip: bool,
+    boxes: Vec<([f64; 2], [f64; 2])>,
+    gx: f64,
+    disks: Vec<RandomDisk>,
+    dem: bool,
+    restitution: f64,
+    friction: f64,
+}
+
+fn disk_strategy() -> impl Strategy<Value = RandomDisk> {
+    (
+        (0usize..9, [-0.04..0.04f64, -0.04..0.04f64]),
+        (any::<bool>(), 0.06..0.16f64, 300.0..3000.0f64),
+        [-3.0..3.0f64, -3.0..3.0f64],
+        (3.0..6.0f64, 0.0..1.0f64, [-0.02..0.02f64, -0.02..0.02f64]),
+    )
+        .prop_map(
+            |((slot, jitter), (trapping, diameter, density), velocity, (log_k, zeta, off))| {
+                RandomDisk {
+                    slot,
+                    jitter,
+                    trapping,
+                    diameter,
+                    density,
+                    velocity,
+                    log_k,
+                    zeta,
+                    anchor_offset: off,
+                }
+            },
+        )
+}
+
+fn scene_strategy() -> impl Strategy<Value = RandomScene> {
+    (
+        (
+            prop_oneof![1 => Just(None), 5 => prop::sample::select(vec![16usize, 24, 32]).prop_map(Some)],
+            prop::sample::select(vec![1.0, 0.1]),
+            prop::sample::select(vec![0.0, 1e-3]),
+            any::<bool>(),
+        ),
+        prop::collection::vec(
+            ([0.0..0.7f64, 0.0..0.7f64], [0.1..0.6f64, 0.1..0.6f64]),
+            1..=2,
+        ),
+        prop_oneof![2 => Just(0.0), 1 => -3.0..3.0f64],
+        prop::collection::vec(disk_strategy(), 0..=4),
+        (any::<bool>(), 0.0..1.0f64, 0.0..0.5f64),
+    )
+        .prop_map(
+            |((cells, rho_gas, mu, no_slip), boxes, gx, disks, (dem, restitution, friction))| {
+                // one disk per slot of a 3 × 3 lattice (pitch 0.3 m): they never overlap at
+                // the start (0.3 − 2·0.04 > 0.16 m) and lie inside the box
+                let mut seen = [false; 9];
+                let disks = disks
+                    .into_iter()
+                    .filter(|d| !std::mem::replace(&mut seen[d.slot], true))
+                    .collect();
+                let boxes = boxes
+                    .into_iter()
+                    .map(|(lo, size)| (lo, [(lo[0] + size[0]).min(1.0), (lo[1] + size[1]).min(1.0)]))
+                    .collect();
+                RandomScene {
+                    cells,
+                    rho_gas,
+                    mu,
+                    no_slip,
+                    boxes,
+                    gx,
+                    disks,
+                    dem,
+                    restitution,
+                    friction,
+                }
+            },
+        )
+}
+
+fn scene_text(s: &RandomScene, end: f64) -> String {
+    let mut t = format!(
+        "[domain]\nsize = [1.0, 1.0]\ngravity = [{}, -9.81]\n[time]\nend = {end}\noutput_interval = {end}\n\
+         [contact]\nrestitution = {}\nfriction = {}\nmodel = \"{}\"\n",
+        s.gx,
+        s.restitution,
+        s.friction,
+        if s.dem { "dem" } else { "rapier" }
+    );
+    if let Some(n) = s.cells {
+        t += &format!(
+            "[fluid]\ncells = [{n}, {n}]\nwalls = \"{}\"\nliquid = {{ density = 1000.0, viscosity = {} }}\n\
+             gas = {{ density = {}, viscosity = {} }}\n",
+            if s.no_slip { "no-slip" } else { "free-slip" },
+            s.mu,
+            s.rho_gas,
+            s.mu * 0.018
+        );
+        for (lo, hi) in &s.boxes {
+            t += &format!("[[fluid.liquid_boxes]]\nmin = {lo:?}\nmax = {hi:?}\n");
+        }
+    }
+    for d in &s.disks {
+        let c = [
+            0.2 + 0.3 * (d.slot % 3) as f64 + d.jitter[0],
+            0.2 + 0.3 * (d.slot / 3) as f64 + d.jitter[1],
+        ];
+        t += &format!(
+            "[[particles]]\nkind = \"{}\"\ndiameter = {}\ndensity = {}\ncenter = {c:?}\nvelocity = {:?}\n",
+            if d.trapping { "trapping" } else { "moving" },
+            d.diameter,
+            d.density,
+            d.velocity
+        );
+        if d.trapping {
+            t += &format!(
+                "stiffness = {}\ndamping_ratio = {}\nanchor = [{}, {}]\n",
+                10f64.powf(d.log_k),
+                d.zeta,
+                c[0] + d.anchor_offset[0],
+                c[1] + d.anchor_offset[1]
+            );
+        }
+    }
+    t
+}
+
+fn check_random_scene(s: &RandomScene) -> Result<Stats, TestCaseError> {
+    let text = scene_text(s, 0.1);
+    let c = sieveflow::case::load_str("random.toml", &text, &[])
+        .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+    let mut phi_range = (0.0f64, 1.0f64);
+    let (_sim, st, r) = run_checked(&c, |sim| {
+        if let Some(f) = &sim.fluid {
+            let (lo, hi) = f.phi_range();
+            phi_range = (phi_range.0.min(lo), phi_range.1.max(hi));
+        }
+    });
+    let why = |m: String| TestCaseError::fail(format!("{m}\n{text}"));
+    r.map_err(|e| why(format!("stopped: {e:?}")))?;
+    if st.phi_drift > 1e-10 {
+        return Err(why(format!("liquid volume drift {:e}", st.phi_drift)));
+    }
+    if phi_range.0 < -1e-12 || phi_range.1 > 1.0 + 1e-12 {
+        return Err(why(format!("phi out of [0, 1]: {phi_range:?}")));
+    }
+    // Not a physical bound: a falling liquid box drives the gas through gaps a cell wide
+    // (measured up to 24 m/s over 600 scenes); a blow-up would pass it in a step or two.
+    if st.max_speed > 100.0 {
+        return Err(why(format!("fluid speed {} m/s", st.max_speed)));
+    }
+    let allowed = if s.dem { DEM_ALLOWED } else { RAPIER_ALLOWED };
+    if st.wall_overlap > 2.0 * allowed {
+        return Err(why(format!("a disk is {} r into a wall", st.wall_overlap)));
+    }
+    if st.pair_overlap > allowed {
+        return Err(why(format!(
+            "two disks overlap by {} (r1 + r2)",
+            st.pair_overlap
+        )));
+    }
+    Ok(st)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_scenes_stay_finite_conservative_inside_and_apart(s in scene_strategy()) {
+        let st = check_random_scene(&s)?;
+        if std::env::var("STRESS_VERBOSE").is_ok() {
+            eprintln!(
+                "model {} cells {:?} disks {}: steps {} pair {:.4} wall {:.4} drift {:.1e} speed {:.2} dt {:.1e}",
+                if s.dem { "dem" } else { "rapier" }, s.cells, s.disks.len(), st.steps,
+                st.pair_overlap, st.wall_overlap, st.phi_drift, st.max_speed, st.max_dt
+            );
+        }
+    }
+}
