@@ -510,7 +510,8 @@ fn restitution_at_low_speed() {
 ///  * elastic sticking (DEM with k_t/k_n = 1/3 and the same ζ: the tangential spring
 ///    has the normal period, F_t/F_n = tan θ/3 throughout, so no slip while
 ///    tan θ ≤ 3μ, and u reverses to −e u₀): v_t'/V_t = (2 − e)/3, ω'R/V_t = −2(1+e)/3.
-///  Between 3μ and 3μ(1+e) the DEM slips and sticks in turn (no closed form).
+///
+/// Between 3μ and 3μ(1+e) the DEM slips and sticks in turn (no closed form).
 /// rapier (measured, and as its solver is built): friction is solved in the sub-steps,
 /// before the end-of-step restitution pass adds e m V_n to the normal impulse, so its
 /// Coulomb bound is μ m V_n, not μ(1+e) m V_n: it slides for tan θ ≥ 3μ with
@@ -744,6 +745,7 @@ fn stack_at_rest() {
 ///    triangle of disks with no rolling resistance spreads by rolling, in both models):
 ///    the walls carry the total weight (1 %; the side walls' friction part of it), and
 ///    the top disk's contact forces balance its weight (1 %).
+///
 /// No creep: no disk moves more than 1e-3 d between 1 s and 2 s — asserted for the DEM,
 /// and for rapier with its own gravity (`solver.spring = "rapier-joint"`) on the
 /// three-disk pile (the 10-disk one is still settling into its 30 Hz, ζ = 10 soft

@@ -602,7 +602,9 @@ fn fluid_grids_overlay_the_scene() {
     let (nx, ny) = (20, 20);
     let (h, [phi, p, alpha, u, v]) = common::synthetic_fluid_recording(&out, nx, ny);
     let r = read(&out);
-    let expect: [(&str, &[&str], Vec<&Vec<f64>>); 4] = [
+    // (topic, its fields, the values of the first ones)
+    type Expected<'a> = (&'a str, &'a [&'a str], Vec<&'a Vec<f64>>);
+    let expect: [Expected; 4] = [
         ("/fluid/liquid_fraction", &["liquid_fraction"], vec![&phi]),
         ("/fluid/pressure", &["pressure"], vec![&p]),
         ("/fluid/velocity", &["u", "v", "speed"], vec![&u, &v]),

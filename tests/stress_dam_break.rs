@@ -181,16 +181,29 @@ fn dam_break_liquid_speed_stays_below_10_m_s_at_256() {
 /// value at the same grid, not a physical one.
 const BASILISK_FRAME_MAX_SPEED: [(usize, f64); 2] = [(128, 19.0), (256, 22.7)];
 
-/// Every frame's `max_speed` and `max_liquid_speed` (the summary's), with where the fastest
+/// A frame's `max_speed` and `max_liquid_speed` (the summary's), with where the fastest
 /// cell is.
-struct FrameSpeeds(Vec<(f64, f64, f64, usize, usize, f64)>);
+#[derive(Clone, Copy)]
+struct FrameSpeed {
+    t: f64,
+    speed: f64,
+    liquid: f64,
+    cell: [usize; 2],
+    phi: f64,
+}
+
+struct FrameSpeeds(Vec<FrameSpeed>);
 
 impl FrameSink for FrameSpeeds {
     fn frame(&mut self, sim: &Simulation, f: &Frame) {
         let (_, i, j, phi, _) = where_fastest(sim);
-        let speed = f.max_speed.expect("a fluid");
-        self.0
-            .push((f.t, speed, f.max_liquid_speed.unwrap(), i, j, phi));
+        self.0.push(FrameSpeed {
+            t: f.t,
+            speed: f.max_speed.expect("a fluid"),
+            liquid: f.max_liquid_speed.expect("a fluid"),
+            cell: [i, j],
+            phi,
+        });
     }
 }
 
@@ -213,11 +226,20 @@ fn dam_break_frame_max_speed(n: usize) {
         .unwrap_or_else(|e| panic!("{e:?}"));
     let frames = frames.0;
     assert_eq!(frames.len(), 101);
-    let fastest = |k: fn(&(f64, f64, f64, usize, usize, f64)) -> f64| {
-        *frames.iter().max_by(|a, b| k(a).total_cmp(&k(b))).unwrap()
-    };
-    let (t, speed, _, i, j, phi) = fastest(|f| f.1);
-    let (t_liquid, _, liquid, ..) = fastest(|f| f.2);
+    let fastest =
+        |k: fn(&FrameSpeed) -> f64| *frames.iter().max_by(|a, b| k(a).total_cmp(&k(b))).unwrap();
+    let FrameSpeed {
+        t,
+        speed,
+        cell: [i, j],
+        phi,
+        ..
+    } = fastest(|f| f.speed);
+    let FrameSpeed {
+        t: t_liquid,
+        liquid,
+        ..
+    } = fastest(|f| f.liquid);
     eprintln!(
         "{n}²: {} steps, {:.1} s wall; largest frame max_speed {speed:.2} m/s at t = {t:.2} s in cell \
          ({i}, {j}), phi {phi:.2e} (Basilisk {basilisk} m/s); largest frame max_liquid_speed \

@@ -413,7 +413,7 @@ fn study_skips() {
     );
     for n in [64, 128] {
         let cells = format!("fluid.cells=[{n},{n}]");
-        let db = load("dambreak", &[cells.clone()]);
+        let db = load("dambreak", std::slice::from_ref(&cells));
         let mut text = std::fs::read_to_string(
             Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dambreak.toml"),
         )
@@ -423,7 +423,8 @@ fn study_skips() {
             "\n[[particles]]\nkind = \"trapping\"\ndiameter = 0.05\ndensity = 1200.0\n\
              stiffness = 1.0e4\ndamping_ratio = 0.7071068\ncenter = [0.95, 0.95]\n",
         );
-        let with = case::load_str("dambreak + 1 particle", &text, &[cells.clone()]).unwrap();
+        let with =
+            case::load_str("dambreak + 1 particle", &text, std::slice::from_ref(&cells)).unwrap();
         let visc = load(
             "dambreak",
             &[

@@ -92,8 +92,11 @@ pub fn assert_no_temp_files(dir: &Path) {
 
 /// The `sieveflow` binary (cargo builds it for the simulator package's tests only).
 pub fn bin() -> &'static str {
-    option_env!("CARGO_BIN_EXE_sieveflow")
-        .expect("the sieveflow binary: a test of the sieveflow package")
+    // option_env!: this file is also part of the tools' tests, which have no such binary.
+    match option_env!("CARGO_BIN_EXE_sieveflow") {
+        Some(bin) => bin,
+        None => panic!("the sieveflow binary: a test of the sieveflow package"),
+    }
 }
 
 /// A command running the binary, stdin closed.
