@@ -15,7 +15,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use prost::Message;
 use sieveflow::particles::spring::damped_oscillator_exact;
-use sieveflow::scene::{Kind, Scene};
+use sieveflow::scene::{Kind, Scene, Side, SideCondition};
 use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded::{self, Metrics};
 use std::collections::BTreeMap;
@@ -360,13 +360,50 @@ fn draw_snapshot(
             .map_err(&e)?;
     }
 
-    // The box.
-    chart
-        .draw_series(std::iter::once(PathElement::new(
-            vec![(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)],
-            BLACK.stroke_width(3),
-        )))
-        .map_err(&e)?;
+    // The box: walls black, open sides light blue, inflow spans green, a reservoir's level
+    // a blue tick outside its side (as the recording's /scene).
+    let sides = scene
+        .fluid
+        .as_ref()
+        .map_or([SideCondition::Wall; 4], |f| f.boundaries);
+    let open_blue = RGBColor(115, 190, 255);
+    for side in Side::ALL {
+        let at = |s: f64| match side {
+            Side::Bottom => (s, 0.0),
+            Side::Top => (s, h),
+            Side::Left => (0.0, s),
+            Side::Right => (w, s),
+        };
+        let length = if matches!(side, Side::Bottom | Side::Top) { w } else { h };
+        let mut segments = vec![];
+        match sides[side as usize] {
+            SideCondition::Wall => segments.push((0.0, length, BLACK)),
+            SideCondition::Inflow { span, .. } => {
+                segments.push((0.0, span[0], BLACK));
+                segments.push((span[0], span[1], RGBColor(25, 180, 50)));
+                segments.push((span[1], length, BLACK));
+            }
+            SideCondition::Open => segments.push((0.0, length, open_blue)),
+            SideCondition::Reservoir { level } => {
+                segments.push((0.0, length, open_blue));
+                let (inside, outside) = if side == Side::Left { (0.0, -0.03 * w) } else { (w, 1.03 * w) };
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(inside, level), (outside, level)],
+                        RGBColor(25, 75, 230).stroke_width(3),
+                    )))
+                    .map_err(&e)?;
+            }
+        }
+        chart
+            .draw_series(
+                segments
+                    .into_iter()
+                    .filter(|(a, b, _)| b > a)
+                    .map(|(a, b, c)| PathElement::new(vec![at(a), at(b)], c.stroke_width(3))),
+            )
+            .map_err(&e)?;
+    }
 
     // Springs under the disks, then the disks, then the anchors on top.
     for p in &m.particles {

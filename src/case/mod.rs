@@ -7,7 +7,10 @@
 mod resolve;
 pub mod schema;
 
-pub use resolve::{DEFAULT_CFL, DEFAULT_MAX_DT, DEFAULT_PRESSURE_TOLERANCE, MAX_DEM_SUBSTEPS};
+pub use resolve::{
+    DEFAULT_CFL, DEFAULT_MAX_DT, DEFAULT_OPEN_PRESSURE_TOLERANCE, DEFAULT_PRESSURE_TOLERANCE,
+    MAX_DEM_SUBSTEPS,
+};
 pub use schema::CaseFile;
 
 use crate::scene::Scene;
