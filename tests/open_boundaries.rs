@@ -311,3 +311,41 @@ fn bad_boundaries_are_refused_naming_the_key() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("fluid.boundaries.left.velocity"));
     assert!(!dir.join("run.mcap").exists());
 }
+
+// ---------------------------------------------------------------------------------------
+// Particles leaving through an open side
+
+#[test]
+fn a_particle_carried_out_through_an_open_side_leaves_the_run() {
+    for model in ["rapier", "dem"] {
+        // the flume with a disk riding the stream near its open right end
+        let loaded = common::load(
+            "flume",
+            &[
+                "fluid.cells=[64,32]",
+                "time.end=2.0",
+                "time.output_interval=0.1",
+                "moving.diameter=0.012",
+                "moving.density=900.0",
+                "particles=[{kind=\"moving\", center=[0.4, 0.03]}]",
+                &format!("contact.model=\"{model}\""),
+            ],
+        );
+        let (sim, frames) = common::run(&loaded);
+        let info = sim.particle_info();
+        let left = sim.particles_left().unwrap();
+        let gone = frames.iter().position(|f| f.particles.is_empty());
+        eprintln!(
+            "{model}: particle 0 left through {:?} at t = {:?} s (first frame without it: {gone:?}); \
+             counts {left:?}",
+            info[0].left_through, info[0].left
+        );
+        assert_eq!(info[0].left_through, Some("right"), "{model}");
+        assert_eq!((left.right, left.left, left.top, left.bottom), (1, 0, 0, 0));
+        let t = info[0].left.unwrap();
+        assert!(frames.iter().all(|f| f.particles.is_empty() == (f.t >= t)), "{model}");
+        // the solid fraction it left behind is gone from the grid
+        let alpha: f64 = sim.fluid.as_ref().unwrap().solid_fraction().iter().sum();
+        assert_eq!(alpha, 0.0);
+    }
+}
