@@ -320,7 +320,7 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
         schema::Kind::Trapping => &file.trapping,
         schema::Kind::Moving => &file.moving,
     };
-    let table = p.kind.name();
+    let table = Kind::from(p.kind).name();
     let required = |own: Option<f64>, def: Option<f64>, name: &str| -> Result<f64, CaseError> {
         match own.or(def) {
             Some(v) => positive(&key(name), v),
@@ -418,10 +418,7 @@ fn resolve_particle(i: usize, p: &ParticleSpec, file: &CaseFile) -> Result<Parti
         }
     };
     Ok(Particle {
-        kind: match p.kind {
-            schema::Kind::Trapping => Kind::Trapping,
-            schema::Kind::Moving => Kind::Moving,
-        },
+        kind: p.kind.into(),
         diameter,
         density,
         center,

@@ -65,11 +65,11 @@ pub enum Kind {
     Moving,
 }
 
-impl Kind {
-    pub fn name(self) -> &'static str {
-        match self {
-            Kind::Trapping => "trapping",
-            Kind::Moving => "moving",
+impl From<Kind> for crate::scene::Kind {
+    fn from(k: Kind) -> Self {
+        match k {
+            Kind::Trapping => crate::scene::Kind::Trapping,
+            Kind::Moving => crate::scene::Kind::Moving,
         }
     }
 }

@@ -65,7 +65,7 @@
 //! (`case::resolve`); [`sub_step`] gives h.
 
 use super::{Contact, Engine, Partner, WALL_NORMALS};
-use crate::particles::{Particles, StateMut};
+use crate::particles::{BodyState, Particles, StateMut};
 use crate::scene::DemParams;
 
 /// ζ of the linear spring–dashpot that gives restitution `e` (e = 0 → ζ = 1, critical).
@@ -257,15 +257,7 @@ impl Dem {
     fn free_flow(st: &mut StateMut, h: f64, g: [f64; 2]) {
         for i in 0..st.props.len() {
             let p = &st.props[i];
-            let (x, v) = (st.position[i], st.velocity[i]);
-            let s = crate::particles::BodyState {
-                x: x[0],
-                y: x[1],
-                vx: v[0],
-                vy: v[1],
-                angle: st.angle[i],
-                omega: st.omega[i],
-            };
+            let s = BodyState::new(st.position[i], st.velocity[i], st.angle[i], st.omega[i]);
             let e = p.free_motion(s, p.acceleration(g, st.fluid_force[i]), h);
             st.position[i] = [e.x, e.y];
             st.velocity[i] = [e.vx, e.vy];

@@ -22,6 +22,19 @@ pub struct BodyState {
     pub omega: f64,
 }
 
+impl BodyState {
+    pub fn new(x: [f64; 2], v: [f64; 2], angle: f64, omega: f64) -> Self {
+        BodyState {
+            x: x[0],
+            y: x[1],
+            vx: v[0],
+            vy: v[1],
+            angle,
+            omega,
+        }
+    }
+}
+
 /// What does not change while a disk exists.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Props {
@@ -77,14 +90,8 @@ impl Props {
                 [v[0] + a[0] * dt, v[1] + a[1] * dt],
             ),
         };
-        BodyState {
-            x: x_end[0],
-            y: x_end[1],
-            vx: v_end[0],
-            vy: v_end[1],
-            angle: s.angle + s.omega * dt + 0.5 * a[2] * dt * dt,
-            omega: s.omega + a[2] * dt,
-        }
+        let angle = s.angle + s.omega * dt + 0.5 * a[2] * dt * dt;
+        BodyState::new(x_end, v_end, angle, s.omega + a[2] * dt)
     }
 
     /// The acceleration gravity `g` and the force and torque `f` give this disk.
@@ -202,14 +209,7 @@ impl Particles {
 
     pub fn state(&self, slot: usize) -> BodyState {
         let (x, v) = (self.position[slot], self.velocity[slot]);
-        BodyState {
-            x: x[0],
-            y: x[1],
-            vx: v[0],
-            vy: v[1],
-            angle: self.angle[slot],
-            omega: self.omega[slot],
-        }
+        BodyState::new(x, v, self.angle[slot], self.omega[slot])
     }
 
     pub fn set_state(&mut self, slot: usize, s: BodyState) {
