@@ -13,6 +13,7 @@ pub mod output; // what a frame sink receives
 pub mod sim; // the coupled step
 pub mod record; // the MCAP recording
 pub mod case; // TOML → scene
+pub mod memory; // what a run needs and what the machine allows
 pub mod run; // one run as the command line does it
 pub mod validation; // reference data (Martin & Moyce)
 

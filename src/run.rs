@@ -2,6 +2,7 @@
 //! Errors are values here; `main` alone turns them into messages and exit codes.
 
 use crate::case::{self, LoadedCase};
+use crate::memory;
 use crate::output::{FrameSink, View};
 use crate::record::{self, Outcome, RecordOptions, Recorder};
 use crate::sim::{Simulation, Stop};
@@ -97,7 +98,10 @@ pub fn load(opts: &RunOptions) -> Result<LoadedCase, RunError> {
         }
         record::parse_addr(addr).map_err(RunError::Input)?;
     }
-    case::load(&opts.case, &opts.sets).map_err(|e| RunError::Input(e.to_string()))
+    let loaded = case::load(&opts.case, &opts.sets).map_err(|e| RunError::Input(e.to_string()))?;
+    memory::check(&loaded.scene, memory::limit())
+        .map_err(|m| RunError::Input(format!("{}: {m}", opts.case.display())))?;
+    Ok(loaded)
 }
 
 /// Runs a loaded case to its end (or until it fails or `interrupt` is set).

@@ -21,6 +21,7 @@ const LAYERS: &[&str] = &[
     "sim",
     "record",
     "case",
+    "memory",
     "run",
     "validation",
 ];
