@@ -10,7 +10,7 @@ pub const SPEED_LIMIT: f64 = 1.0e3;
 #[derive(Debug, Clone)]
 pub struct Scene {
     pub title: String,
-    /// Box width and height [m]; walls on all four sides.
+    /// Box width and height [m]; walls on all four sides unless the fluid opens one.
     pub size: [f64; 2],
     /// [m/s²]
     pub gravity: [f64; 2],
