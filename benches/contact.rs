@@ -12,8 +12,8 @@
 //! per simulated second is 1000 / throughput (docs/performance.md, "Contact models").
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use sieveflow::contact::Bodies;
 use sieveflow::case::load_str;
+use sieveflow::contact::Bodies;
 use sieveflow::scene::Scene;
 use std::time::Duration;
 

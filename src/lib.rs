@@ -3,18 +3,18 @@
 //! Map of the code: README.md.
 
 // In layers, each importing only those above it in this list (tests/layers.rs):
-pub mod scene; // the resolved scene: plain types, every default applied
-pub mod fluid; // Eqs. 1–3 on the grid
-pub mod particles; // the particle store, free motion, Eq. 7
+pub mod case; // TOML → scene
 pub mod contact; // Eqs. 5–9: rapier or the DEM on the store
 pub mod coupling; // solid fraction, Eq. 4, rigid-velocity imposition
-pub mod summary; // the summary JSON's records
-pub mod output; // what a frame sink receives
-pub mod sim; // the coupled step
-pub mod record; // the MCAP recording
-pub mod case; // TOML → scene
+pub mod fluid; // Eqs. 1–3 on the grid
 pub mod memory; // what a run needs and what the machine allows
+pub mod output; // what a frame sink receives
+pub mod particles; // the particle store, free motion, Eq. 7
+pub mod record; // the MCAP recording
 pub mod run; // one run as the command line does it
+pub mod scene; // the resolved scene: plain types, every default applied
+pub mod sim; // the coupled step
+pub mod summary; // the summary JSON's records
 pub mod validation; // reference data (Martin & Moyce)
 
 /// `dir/.name.tmp-<pid>` beside `path`: outputs are written there and renamed into place.

@@ -64,7 +64,9 @@ fn field_kb(meminfo: &str, name: &str) -> Option<f64> {
 
 /// The soft "Max address space" of /proc/self/limits, in bytes (`unlimited`: none).
 fn address_space(limits: &str) -> Option<f64> {
-    let line = limits.lines().find(|l| l.starts_with("Max address space"))?;
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
     line["Max address space".len()..]
         .split_whitespace()
         .next()?
@@ -82,15 +84,19 @@ pub fn check(scene: &Scene, limit: Option<(f64, &str)>) -> Result<(), String> {
     if need <= limit {
         return Ok(());
     }
-    let per_cell = (need - estimate(&Scene {
-        fluid: None,
-        ..scene.clone()
-    })) / (f.cells[0] as f64 * f.cells[1] as f64);
+    let per_cell = (need
+        - estimate(&Scene {
+            fluid: None,
+            ..scene.clone()
+        }))
+        / (f.cells[0] as f64 * f.cells[1] as f64);
     let room = (limit - (need - per_cell * f.cells[0] as f64 * f.cells[1] as f64)).max(0.0);
     // the same shape with square cells: k times the grid's smallest integer shape
     let g = gcd(f.cells[0], f.cells[1]);
     let shape = f.cells.map(|n| n / g);
-    let k = (room / per_cell / (shape[0] * shape[1]) as f64).sqrt().floor() as usize;
+    let k = (room / per_cell / (shape[0] * shape[1]) as f64)
+        .sqrt()
+        .floor() as usize;
     let fit = shape.map(|n| n * k);
     Err(format!(
         "fluid.cells: [{}, {}] needs about {:.2} GB ({per_cell:.0} bytes per cell, \

@@ -69,9 +69,7 @@ impl Simulation {
     /// inside the box, apart from the other disks. Its solid fraction is in the grid at once.
     pub fn insert_particle(&mut self, p: &Particle) -> usize {
         let (scene, t) = (&self.scene, self.t);
-        let bodies = self
-            .bodies
-            .get_or_insert_with(|| Bodies::new(&[], scene));
+        let bodies = self.bodies.get_or_insert_with(|| Bodies::new(&[], scene));
         let id = bodies.insert(p, t);
         if let Some(fluid) = &mut self.fluid {
             let coupling = self.coupling.get_or_insert_with(|| Coupling::new(bodies));
@@ -299,8 +297,12 @@ impl Simulation {
             max_speed: fluid.map(Fluid::max_speed),
             particles,
             max_liquid_speed: fluid.map(Fluid::max_liquid_speed),
-            liquid_in: fluid.filter(|f| f.boundary().is_some()).map(|f| f.liquid_in),
-            liquid_out: fluid.filter(|f| f.boundary().is_some()).map(|f| f.liquid_out),
+            liquid_in: fluid
+                .filter(|f| f.boundary().is_some())
+                .map(|f| f.liquid_in),
+            liquid_out: fluid
+                .filter(|f| f.boundary().is_some())
+                .map(|f| f.liquid_out),
         }
     }
 

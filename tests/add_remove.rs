@@ -53,7 +53,11 @@ fn add_and_remove(model: &str) {
     let before = phi_sum(&sim);
     assert!(sim.remove_particle(removed));
     assert!(!sim.remove_particle(removed), "removed twice");
-    assert_eq!(phi_sum(&sim).to_bits(), before.to_bits(), "removal touched φ");
+    assert_eq!(
+        phi_sum(&sim).to_bits(),
+        before.to_bits(),
+        "removal touched φ"
+    );
     assert_eq!(
         sim.fluid.as_ref().unwrap().solid_fraction(),
         &fresh_solid_fraction(&sim)[..],
@@ -71,8 +75,15 @@ fn add_and_remove(model: &str) {
         tether: None,
     });
     let t_added = sim.t;
-    assert_eq!(added, 8, "ids are never reused: the case has 8 particles, 0–7");
-    assert_eq!(phi_sum(&sim).to_bits(), before.to_bits(), "insertion touched φ");
+    assert_eq!(
+        added, 8,
+        "ids are never reused: the case has 8 particles, 0–7"
+    );
+    assert_eq!(
+        phi_sum(&sim).to_bits(),
+        before.to_bits(),
+        "insertion touched φ"
+    );
     let alpha = fresh_solid_fraction(&sim);
     assert_eq!(sim.fluid.as_ref().unwrap().solid_fraction(), &alpha[..]);
     let h = 1.0 / 64.0;
@@ -111,7 +122,11 @@ fn add_and_remove(model: &str) {
     let ids: Vec<usize> = frame.particles.iter().map(|p| p.id).collect();
     assert_eq!(ids, [0, 1, 2, 4, 6, 7, 8], "{model}: the frame's particles");
     let new = frame.particles.last().unwrap();
-    assert!(new.y < 0.562 - 0.02, "{model}: the added disk falls once its support goes ({})", new.y);
+    assert!(
+        new.y < 0.562 - 0.02,
+        "{model}: the added disk falls once its support goes ({})",
+        new.y
+    );
     // Σφ is conserved by the VOF to round-off through both changes (tests/dam_break.rs
     // bounds it by 1e-10 relative over a whole run).
     let drift = (phi_sum(&sim) - phi0).abs() / phi0;
@@ -139,9 +154,8 @@ fn add_and_remove(model: &str) {
         .collect();
     assert_eq!(scenes.len(), 5);
     let entity = |s: &SceneUpdate, id: &str| s.entities.iter().any(|e| e.id == id);
-    let deleted = |s: &SceneUpdate| -> Vec<String> {
-        s.deletions.iter().map(|d| d.id.clone()).collect()
-    };
+    let deleted =
+        |s: &SceneUpdate| -> Vec<String> { s.deletions.iter().map(|d| d.id.clone()).collect() };
     assert!(entity(&scenes[1], "particle/5") && !entity(&scenes[1], "particle/8"));
     assert_eq!(deleted(&scenes[2]), ["particle/5"]);
     assert!(!entity(&scenes[2], "particle/5") && entity(&scenes[2], "particle/8"));

@@ -264,12 +264,7 @@ fn normal_impact_rebound_against_restitution() {
             (Model::Rapier, 1e-3, "", "rapier dt=1e-3"),
             (Model::Rapier, 1e-4, "", "rapier dt=1e-4"),
             (Model::Dem, 1e-3, "", "dem"),
-            (
-                Model::Dem,
-                1e-3,
-                "no_tension = true",
-                "dem no_tension",
-            ),
+            (Model::Dem, 1e-3, "no_tension = true", "dem no_tension"),
         ] {
             let mut line = format!("{:6} {label:16}", if wall { "wall" } else { "disks" });
             let mut seen = (0.0_f64, 0);

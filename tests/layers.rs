@@ -38,7 +38,10 @@ fn module_of(file: &Path) -> Vec<String> {
         .components()
         .map(|c| c.as_os_str().to_string_lossy().into_owned())
         .collect();
-    if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
         parts.pop();
     }
     parts
@@ -119,9 +122,14 @@ fn graph() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
         }
         let me = module_of(&f);
         let code = code_of(&std::fs::read_to_string(&f).unwrap());
-        let is_dir_module = f.file_name().is_some_and(|n| n == "mod.rs" || n == "lib.rs");
+        let is_dir_module = f
+            .file_name()
+            .is_some_and(|n| n == "mod.rs" || n == "lib.rs");
         let parent: Vec<String> = if is_dir_module {
-            me.iter().take(me.len().saturating_sub(1)).cloned().collect()
+            me.iter()
+                .take(me.len().saturating_sub(1))
+                .cloned()
+                .collect()
         } else {
             me[..me.len() - 1].to_vec()
         };
@@ -182,7 +190,10 @@ fn no_file_imports_another_in_a_circle() {
 #[test]
 fn each_layer_imports_only_the_layers_below_it() {
     let g = graph();
-    let layer = |m: &[String]| m.first().and_then(|top| LAYERS.iter().position(|l| l == top));
+    let layer = |m: &[String]| {
+        m.first()
+            .and_then(|top| LAYERS.iter().position(|l| l == top))
+    };
     let mut tops = BTreeSet::new();
     for (m, targets) in &g {
         let Some(mine) = layer(m) else {
@@ -194,7 +205,8 @@ fn each_layer_imports_only_the_layers_below_it() {
             if t.is_empty() {
                 continue; // the crate root's helpers (`temp_sibling`)
             }
-            let theirs = layer(t).unwrap_or_else(|| panic!("{} imports unknown {}", name(m), name(t)));
+            let theirs =
+                layer(t).unwrap_or_else(|| panic!("{} imports unknown {}", name(m), name(t)));
             assert!(
                 theirs <= mine,
                 "{} (layer {mine}, {}) imports {} (layer {theirs}, {}): a lower layer may not import a higher one",
@@ -205,7 +217,11 @@ fn each_layer_imports_only_the_layers_below_it() {
             );
         }
     }
-    assert_eq!(tops.len(), LAYERS.len(), "every layer has source files: {tops:?}");
+    assert_eq!(
+        tops.len(),
+        LAYERS.len(),
+        "every layer has source files: {tops:?}"
+    );
 }
 
 #[test]

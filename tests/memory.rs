@@ -19,8 +19,15 @@ fn the_largest_grid_offered_fits_and_one_step_larger_does_not() {
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or_else(|| panic!("no grid in: {err}"));
     let with = |n: usize| common::load("dambreak", &[&format!("fluid.cells=[{n},{n}]")]).scene;
-    assert!(memory::check(&with(n), Some((limit, "t"))).is_ok(), "{n}² does not fit");
-    assert!(memory::check(&with(n + 1), Some((limit, "t"))).is_err(), "{}² fits", n + 1);
+    assert!(
+        memory::check(&with(n), Some((limit, "t"))).is_ok(),
+        "{n}² does not fit"
+    );
+    assert!(
+        memory::check(&with(n + 1), Some((limit, "t"))).is_err(),
+        "{}² fits",
+        n + 1
+    );
     // the flume's 2:1 grid keeps its shape
     let flume = common::load("flume", &["fluid.cells=[8192,4096]", "time.max_dt=1e-4"]);
     let err = memory::check(&flume.scene, Some((2.0e9, "t"))).unwrap_err();
@@ -44,7 +51,11 @@ fn an_oversized_grid_is_refused_through_the_binary_under_a_ulimit() {
         common::case_path("dambreak").display(),
         out.display()
     );
-    let run = std::process::Command::new("sh").arg("-c").arg(&script).output().unwrap();
+    let run = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(&script)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{stderr}");
     for needle in ["fluid.cells", "GB", "ulimit -v", "largest grid"] {

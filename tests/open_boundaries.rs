@@ -104,7 +104,10 @@ fn still_water_under_an_open_top_stays_still_with_the_hydrostatic_floor_pressure
     );
     let loaded = common::load_text(&text, &[]);
     let (sim, frames) = common::run(&loaded);
-    let worst = frames.iter().map(|f| f.max_speed.unwrap()).fold(0.0, f64::max);
+    let worst = frames
+        .iter()
+        .map(|f| f.max_speed.unwrap())
+        .fold(0.0, f64::max);
     // the round-off bound of tests/still_water.rs: ε ρ_l g H per step, through Δt/(ρ_g h)
     let per_step = f64::EPSILON * 1000.0 * 9.81 * depth * frames[1].dt / (1.0 / 32.0);
     let bound = sim.steps as f64 * per_step;
@@ -122,7 +125,10 @@ fn still_water_under_an_open_top_stays_still_with_the_hydrostatic_floor_pressure
     assert!(worst < bound && worst < 1e-8, "max speed {worst:e}");
     // The discrete hydrostatic pressure is exact; the solve's absolute floor (1e-15 of the
     // operator's scale, weighted by 1/ρ_l in the liquid) leaves about 1e-8 of it.
-    assert!((floor / expected - 1.0).abs() < 1e-7, "floor pressure {floor} vs {expected}");
+    assert!(
+        (floor / expected - 1.0).abs() < 1e-7,
+        "floor pressure {floor} vs {expected}"
+    );
     assert!(drift < 1e-13, "volume {drift:e}");
     assert!(frames.iter().all(|fr| fr.liquid_out.unwrap() < 1e-14));
 }
@@ -140,7 +146,11 @@ fn a_flume_reaches_a_steady_flow_with_its_volume_balanced() {
     let q_in = 0.25 * 0.06;
     // the outflow rate over the last 2 s, from liquid_out
     let last = frames.last().unwrap();
-    let back = frames.iter().rev().find(|f| f.t <= last.t - 2.0 + 1e-9).unwrap();
+    let back = frames
+        .iter()
+        .rev()
+        .find(|f| f.t <= last.t - 2.0 + 1e-9)
+        .unwrap();
     let q_out = (last.liquid_out.unwrap() - back.liquid_out.unwrap()) / (last.t - back.t);
     let q_meas_in = (last.liquid_in.unwrap() - back.liquid_in.unwrap()) / (last.t - back.t);
     eprintln!(
@@ -149,8 +159,14 @@ fn a_flume_reaches_a_steady_flow_with_its_volume_balanced() {
         100.0 * (q_out / q_in - 1.0),
         sim.steps
     );
-    assert!((q_meas_in / q_in - 1.0).abs() < 1e-12, "the inflow is U × span");
-    assert!((q_out / q_in - 1.0).abs() < 0.005, "outflow {q_out} vs inflow {q_in}");
+    assert!(
+        (q_meas_in / q_in - 1.0).abs() < 1e-12,
+        "the inflow is U × span"
+    );
+    assert!(
+        (q_out / q_in - 1.0).abs() < 0.005,
+        "outflow {q_out} vs inflow {q_in}"
+    );
     assert!(balance < 1e-10, "volume balance {balance:e}");
 }
 
@@ -173,7 +189,10 @@ fn reservoir(start: f64, level: f64) -> (Vec<(f64, f64)>, f64) {
     let v0 = frames[0].liquid_volume.unwrap();
     let balance = balance_error(&frames, v0);
     (
-        frames.iter().map(|f| (f.t, f.liquid_volume.unwrap() / 0.5)).collect(),
+        frames
+            .iter()
+            .map(|f| (f.t, f.liquid_volume.unwrap() / 0.5))
+            .collect(),
         balance,
     )
 }
@@ -183,13 +202,22 @@ fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
     let h = 0.5 / 32.0;
     for (start, level) in [(0.3, 0.2), (0.15, 0.25)] {
         let (levels, balance) = reservoir(start, level);
-        let late: Vec<f64> = levels.iter().filter(|(t, _)| *t >= 4.0).map(|l| l.1).collect();
+        let late: Vec<f64> = levels
+            .iter()
+            .filter(|(t, _)| *t >= 4.0)
+            .map(|l| l.1)
+            .collect();
         let (lo, hi) = late
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
         let last = levels.last().unwrap().1;
         // the first time the level is within a quarter cell, and the largest departure after 4 s
-        let reached = levels.iter().find(|l| (l.1 - level).abs() < 0.25 * h).map(|l| l.0);
+        let reached = levels
+            .iter()
+            .find(|l| (l.1 - level).abs() < 0.25 * h)
+            .map(|l| l.0);
         let worst = (lo - level).abs().max((hi - level).abs());
         eprintln!(
             "reservoir {start} → {level} m: within a quarter cell from t = {reached:?} s; at 6 s \
@@ -199,7 +227,10 @@ fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
             worst / h
         );
         // Sloshing periods are about 0.7 s: after 4 s the level stays within a quarter cell.
-        assert!(worst < 0.25 * h, "level {lo}..{hi} over 4–6 s, target {level}");
+        assert!(
+            worst < 0.25 * h,
+            "level {lo}..{hi} over 4–6 s, target {level}"
+        );
         assert!(balance < 1e-10, "volume balance {balance:e}");
     }
 }
@@ -224,7 +255,10 @@ fn an_inflow_into_the_dam_break_box_with_an_open_top_stays_stable_and_balanced()
     let balance = balance_error(&frames, v0);
     let f = sim.fluid.as_ref().unwrap();
     let (lo, hi) = f.phi_range();
-    let worst = frames.iter().map(|f| f.max_liquid_speed.unwrap()).fold(0.0, f64::max);
+    let worst = frames
+        .iter()
+        .map(|f| f.max_liquid_speed.unwrap())
+        .fold(0.0, f64::max);
     let last = frames.last().unwrap();
     eprintln!(
         "dam break + inflow 0.5 m/s, open top, 64² to 2 s: {} steps, liquid in {:.4} m², out \
@@ -263,16 +297,28 @@ fn refused(sides: &str, needles: &[&str]) {
 #[test]
 fn bad_boundaries_are_refused_naming_the_key() {
     let open = "right = { kind = \"open\" }\n";
-    refused(&format!("{open}right = {{ kind = \"wall\" }}\n"), &["bad.toml:", "right"]);
-    refused("left = { kind = \"outflow\" }\n", &["fluid.boundaries.left.kind", "inflow"]);
-    refused("left = { kind = \"open\", speed = 1.0 }\n", &["speed", "velocity"]);
+    refused(
+        &format!("{open}right = {{ kind = \"wall\" }}\n"),
+        &["bad.toml:", "right"],
+    );
+    refused(
+        "left = { kind = \"outflow\" }\n",
+        &["fluid.boundaries.left.kind", "inflow"],
+    );
+    refused(
+        "left = { kind = \"open\", speed = 1.0 }\n",
+        &["speed", "velocity"],
+    );
     for v in ["0.0", "-0.3", "nan", "inf"] {
         refused(
             &format!("{open}left = {{ kind = \"inflow\", velocity = {v} }}\n"),
             &["fluid.boundaries.left.velocity", "> 0"],
         );
     }
-    refused(&format!("{open}left = {{ kind = \"inflow\" }}\n"), &["left.velocity", "missing"]);
+    refused(
+        &format!("{open}left = {{ kind = \"inflow\" }}\n"),
+        &["left.velocity", "missing"],
+    );
     for span in ["[0.1, 0.6]", "[-0.1, 0.2]", "[0.3, 0.2]", "[0.2, 0.2]"] {
         refused(
             &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, span = {span} }}\n"),
@@ -283,24 +329,48 @@ fn bad_boundaries_are_refused_naming_the_key() {
         &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, span = [0.1, 0.11] }}\n"),
         &["left.span", "narrower than one cell"],
     );
-    refused("top = { kind = \"open\", velocity = 1.0 }\n", &["top.velocity", "takes no"]);
-    refused("bottom = { kind = \"wall\", span = [0.0, 1.0] }\n", &["bottom.span", "takes no"]);
+    refused(
+        "top = { kind = \"open\", velocity = 1.0 }\n",
+        &["top.velocity", "takes no"],
+    );
+    refused(
+        "bottom = { kind = \"wall\", span = [0.0, 1.0] }\n",
+        &["bottom.span", "takes no"],
+    );
     refused(
         &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, level = 0.2 }}\n"),
         &["left.level", "takes no"],
     );
-    refused("top = { kind = \"open\", level = 0.2 }\n", &["top.level", "left or right"]);
-    refused("right = { kind = \"open\", level = 0.7 }\n", &["right.level", "(0, 0.5)"]);
+    refused(
+        "top = { kind = \"open\", level = 0.2 }\n",
+        &["top.level", "left or right"],
+    );
+    refused(
+        "right = { kind = \"open\", level = 0.7 }\n",
+        &["right.level", "(0, 0.5)"],
+    );
     // 32 cells over 1 m: h = 1/32; at max_dt = 1 ms and CFL ½ the largest speed is 15.6 m/s
     refused(
         &format!("{open}left = {{ kind = \"inflow\", velocity = 20.0 }}\n"),
-        &["left.velocity", "CFL", "at most 1.5625e1 m/s", "time.max_dt <="],
+        &[
+            "left.velocity",
+            "CFL",
+            "at most 1.5625e1 m/s",
+            "time.max_dt <=",
+        ],
     );
-    refused("left = { kind = \"inflow\", velocity = 0.3 }\n", &["fluid.boundaries.left", "open side"]);
+    refused(
+        "left = { kind = \"inflow\", velocity = 0.3 }\n",
+        &["fluid.boundaries.left", "open side"],
+    );
     // and through the binary: exit code 2, nothing written
     let dir = common::scratch("open_boundaries_bad_input");
     let case = dir.join("bad.toml");
-    std::fs::write(&case, format!("{BASE}left = {{ kind = \"inflow\", velocity = -1.0 }}\n{open}")).unwrap();
+    std::fs::write(
+        &case,
+        format!("{BASE}left = {{ kind = \"inflow\", velocity = -1.0 }}\n{open}"),
+    )
+    .unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_sieveflow"))
         .arg(&case)
         .arg("--out")
@@ -343,7 +413,10 @@ fn a_particle_carried_out_through_an_open_side_leaves_the_run() {
         assert_eq!(info[0].left_through, Some("right"), "{model}");
         assert_eq!((left.right, left.left, left.top, left.bottom), (1, 0, 0, 0));
         let t = info[0].left.unwrap();
-        assert!(frames.iter().all(|f| f.particles.is_empty() == (f.t >= t)), "{model}");
+        assert!(
+            frames.iter().all(|f| f.particles.is_empty() == (f.t >= t)),
+            "{model}"
+        );
         // the solid fraction it left behind is gone from the grid
         let alpha: f64 = sim.fluid.as_ref().unwrap().solid_fraction().iter().sum();
         assert_eq!(alpha, 0.0);

@@ -7,8 +7,8 @@
 mod common;
 
 use sieveflow::case::LoadedCase;
-use sieveflow::scene::{ContactModel, SpringIntegrator};
 use sieveflow::output::{FrameSink, View};
+use sieveflow::scene::{ContactModel, SpringIntegrator};
 use sieveflow::sim::Simulation;
 use sieveflow::summary::Frame;
 use std::sync::atomic::AtomicBool;

@@ -11,9 +11,9 @@
 //! full FLOAT32 precision. Every message of the input is re-written with the `mcap` crate's
 //! writer (1 MiB chunks, default levels) into memory, so only the compression differs.
 
+use sieveflow::output::FrameSink;
 use sieveflow::record::grid::FluidFields;
 use sieveflow::record::Recorder;
-use sieveflow::output::FrameSink;
 use sieveflow::sim::Simulation;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};

@@ -9,9 +9,9 @@
 //! frame every step. The table it prints is kept in docs/validation.md ("Section 3
 //! oscillator").
 
-use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::case;
 use sieveflow::output::{FrameSink, View};
+use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::sim::Simulation;
 use sieveflow::summary::Frame;
 use std::path::Path;
@@ -50,7 +50,10 @@ fn run(case_path: &Path, spring: &str, dt: f64) -> Result<Run, String> {
     ];
     let loaded = case::load(case_path, &sets).map_err(|e| e.to_string())?;
     let p = loaded.scene.particles[0].clone();
-    let (anchor, s) = (p.anchor().ok_or("no anchor")?, p.spring().ok_or("no spring")?);
+    let (anchor, s) = (
+        p.anchor().ok_or("no anchor")?,
+        p.spring().ok_or("no spring")?,
+    );
     let omega = (s.stiffness / p.mass()).sqrt();
     let zeta = s.damping / (2.0 * (s.stiffness * p.mass()).sqrt());
     let mut sink = MaxError {

@@ -15,9 +15,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use prost::Message;
 use sieveflow::particles::spring::damped_oscillator_exact;
-use sieveflow::scene::{Kind, Scene, Side, SideCondition};
 use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded::{self, Metrics};
+use sieveflow::scene::{Kind, Scene, Side, SideCondition};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -374,7 +374,11 @@ fn draw_snapshot(
             Side::Left => (0.0, s),
             Side::Right => (w, s),
         };
-        let length = if matches!(side, Side::Bottom | Side::Top) { w } else { h };
+        let length = if matches!(side, Side::Bottom | Side::Top) {
+            w
+        } else {
+            h
+        };
         let mut segments = vec![];
         match sides[side as usize] {
             SideCondition::Wall => segments.push((0.0, length, BLACK)),
@@ -386,7 +390,11 @@ fn draw_snapshot(
             SideCondition::Open => segments.push((0.0, length, open_blue)),
             SideCondition::Reservoir { level } => {
                 segments.push((0.0, length, open_blue));
-                let (inside, outside) = if side == Side::Left { (0.0, -0.03 * w) } else { (w, 1.03 * w) };
+                let (inside, outside) = if side == Side::Left {
+                    (0.0, -0.03 * w)
+                } else {
+                    (w, 1.03 * w)
+                };
                 chart
                     .draw_series(std::iter::once(PathElement::new(
                         vec![(inside, level), (outside, level)],

@@ -25,8 +25,8 @@
 //! time, log–log, one panel per study, into a PNG (default `out/study.png`).
 
 use plotters::prelude::*;
-use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::case::{self, LoadedCase};
+use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::sim::Simulation;
 use sieveflow::validation::{martin_moyce_front_error, GATE_DELAY_T};
 use std::path::{Path, PathBuf};

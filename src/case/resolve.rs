@@ -4,8 +4,8 @@
 use super::schema::{self, CaseFile, FluidSpec, KindDefaults, ParticleSpec};
 use super::CaseError;
 use crate::scene::{
-    ContactModel, ContactParams, DemParams, FluidParams, Kind, Particle, Phase, RapierParams,
-    Rect, Scene, Side, SideCondition, Spring, SpringIntegrator, Tether, Walls,
+    ContactModel, ContactParams, DemParams, FluidParams, Kind, Particle, Phase, RapierParams, Rect,
+    Scene, Side, SideCondition, Spring, SpringIntegrator, Tether, Walls,
 };
 
 /// Largest number of output frames a case may ask for (they are all held for the summary).
@@ -599,9 +599,16 @@ fn resolve_boundaries(
                 SideCondition::Inflow { velocity, span }
             }
             schema::SideKind::Open => {
-                for (k, given) in [("velocity", s.velocity.is_some()), ("span", s.span.is_some())] {
+                for (k, given) in [
+                    ("velocity", s.velocity.is_some()),
+                    ("span", s.span.is_some()),
+                ] {
                     if given {
-                        return refuse(k, "open", "an open side takes only `level`, on the left or right");
+                        return refuse(
+                            k,
+                            "open",
+                            "an open side takes only `level`, on the left or right",
+                        );
                     }
                 }
                 match s.level {
@@ -616,7 +623,10 @@ fn resolve_boundaries(
                         if !(level.is_finite() && level > 0.0 && level < size[1]) {
                             return Err(CaseError::invalid(
                                 &key("level"),
-                                format!("must lie in (0, {}) m, inside the box's height (got {level})", size[1]),
+                                format!(
+                                    "must lie in (0, {}) m, inside the box's height (got {level})",
+                                    size[1]
+                                ),
                             ));
                         }
                         SideCondition::Reservoir { level }
@@ -625,7 +635,9 @@ fn resolve_boundaries(
             }
         };
     }
-    let inflow = Side::ALL.into_iter().find(|s| matches!(out[*s as usize], SideCondition::Inflow { .. }));
+    let inflow = Side::ALL
+        .into_iter()
+        .find(|s| matches!(out[*s as usize], SideCondition::Inflow { .. }));
     if let Some(side) = inflow {
         if !out.iter().any(SideCondition::is_open) {
             return Err(CaseError::invalid(

@@ -473,10 +473,10 @@ impl Engine for Dem {
             self.grid = Grid::new(self.size, p.radius);
         }
         let q = &self.params;
-        self.params.h_max = self
-            .params
-            .h_max
-            .min(sub_step(q.kn, q.zeta, p.mass, q.steps_per_contact));
+        self.params.h_max =
+            self.params
+                .h_max
+                .min(sub_step(q.kn, q.zeta, p.mass, q.steps_per_contact));
     }
 
     /// Its force and history go; the contacts it was in are dropped and the slots above
@@ -487,7 +487,8 @@ impl Engine for Dem {
         self.history.remove(slot);
         self.prev_history.remove(slot);
         let shift = |k: usize| if k > slot { k - 1 } else { k };
-        self.contacts.retain(|c| c.i != slot && c.other != Partner::Disk(slot));
+        self.contacts
+            .retain(|c| c.i != slot && c.other != Partner::Disk(slot));
         for c in &mut self.contacts {
             c.i = shift(c.i);
             if let Partner::Disk(j) = &mut c.other {

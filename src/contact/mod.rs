@@ -70,9 +70,9 @@ impl Bodies {
         let walls = scene.particle_walls();
         let mut store = Particles::new(particles);
         let engine: Box<dyn Engine> = match &contact.model {
-            ContactModel::Rapier(r) => {
-                Box::new(rapier::Rapier::new(&store, contact, r, size, walls, gravity))
-            }
+            ContactModel::Rapier(r) => Box::new(rapier::Rapier::new(
+                &store, contact, r, size, walls, gravity,
+            )),
             ContactModel::Dem(d) => Box::new(dem::Dem::new(&mut store, *d, size, walls)),
         };
         Bodies {

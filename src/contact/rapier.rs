@@ -40,7 +40,12 @@ pub struct Rapier {
 
 /// Walls are thick fixed boxes outside the domain, so nothing tunnels through them; an
 /// open side (`walls[k]` false) has none.
-fn wall_colliders(size: [f64; 2], walls: [bool; 4], restitution: f64, friction: f64) -> Vec<Collider> {
+fn wall_colliders(
+    size: [f64; 2],
+    walls: [bool; 4],
+    restitution: f64,
+    friction: f64,
+) -> Vec<Collider> {
     let t = 0.5 * size[0].max(size[1]);
     let (w, h) = (size[0], size[1]);
     let boxes = [
@@ -134,7 +139,8 @@ impl Rapier {
             .restitution_combine_rule(CoefficientCombineRule::Average)
             .friction_combine_rule(CoefficientCombineRule::Average)
             .build();
-        w.colliders.insert_with_parent(collider, handle, &mut w.bodies);
+        w.colliders
+            .insert_with_parent(collider, handle, &mut w.bodies);
         let mut anchor_body = None;
         if let (SpringIntegrator::RapierJoint, Some(t)) = (self.spring, p.tether) {
             let a = w.bodies.insert(

@@ -265,7 +265,11 @@ impl Momentum {
                         continue;
                     }
                     let m = 0.5 * (m_s[col] + m_n[col]);
-                    let val = if entering(side, m, kinds) { 0.0 } else { v_row[inside] };
+                    let val = if entering(side, m, kinds) {
+                        0.0
+                    } else {
+                        v_row[inside]
+                    };
                     flux[col] = m * val;
                     mass[col] = m;
                 }
@@ -307,7 +311,11 @@ impl Momentum {
                 let u_in = &u[inside * (nx + 1)..(inside + 1) * (nx + 1)];
                 for i in 1..nx {
                     let m = 0.5 * (m_row[i - 1] + m_row[i]);
-                    let val = if entering(side, m, kinds) { 0.0 } else { u_in[i] };
+                    let val = if entering(side, m, kinds) {
+                        0.0
+                    } else {
+                        u_in[i]
+                    };
                     self.flux_b[row * stride + i] = m * val;
                     self.mass_b[row * stride + i] = m;
                 }

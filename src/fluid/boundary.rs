@@ -98,7 +98,8 @@ impl Boundary {
                         SideCondition::Reservoir { level } => {
                             let depth = level - s;
                             Face::Open {
-                                pressure: atmosphere + (rho_liquid - rho_gas) * g_y * depth.max(0.0),
+                                pressure: atmosphere
+                                    + (rho_liquid - rho_gas) * g_y * depth.max(0.0),
                                 phi_in: if depth > 0.0 { 1.0 } else { 0.0 },
                                 impedance: if depth > 0.0 {
                                     rho_liquid * (g_y.max(0.0) * level).sqrt()

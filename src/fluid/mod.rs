@@ -68,8 +68,12 @@ impl Fluid {
             h: size[0] / nx as f64,
         };
         let phi = init::liquid_fraction(&grid, &spec.liquid_boxes);
-        let sides =
-            boundary::Boundary::new(&grid, &spec.boundaries, [spec.liquid.density, spec.gas.density], gravity);
+        let sides = boundary::Boundary::new(
+            &grid,
+            &spec.boundaries,
+            [spec.liquid.density, spec.gas.density],
+            gravity,
+        );
         let kinds = crate::scene::Side::ALL.map(|s| sides.kind(s));
         let boundary = (!sides.is_closed()).then_some(sides);
         let viscous = (spec.liquid.viscosity > 0.0 || spec.gas.viscosity > 0.0)
@@ -325,7 +329,8 @@ impl Fluid {
                 for (k, face) in b.faces(side).iter().enumerate() {
                     if let boundary::Face::Open { .. } = face {
                         let c = boundary::Boundary::cell(&g, side, k);
-                        self.pressure.set_boundary_face(side as usize, k, 2.0 / rho[c]);
+                        self.pressure
+                            .set_boundary_face(side as usize, k, 2.0 / rho[c]);
                     }
                 }
             }

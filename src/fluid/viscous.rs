@@ -49,7 +49,6 @@ impl Viscous {
             f64::INFINITY
         }
     }
-
 }
 
 /// Shear stress τ_xy at corner (i, j) (x = i h, y = j h), from μ of the cells around it.
@@ -102,16 +101,32 @@ fn shear(
     let open = |s: Side| kind(s) == SideKind::Open;
     // ∂u/∂y between u(i, j−1) and u(i, j); ∂v/∂x between v(i−1, j) and v(i, j)
     let du_dy = if j == 0 {
-        if open(Side::Bottom) { 0.0 } else { 2.0 * u[g.u(i, 0)] / h }
+        if open(Side::Bottom) {
+            0.0
+        } else {
+            2.0 * u[g.u(i, 0)] / h
+        }
     } else if j == ny {
-        if open(Side::Top) { 0.0 } else { -2.0 * u[g.u(i, ny - 1)] / h }
+        if open(Side::Top) {
+            0.0
+        } else {
+            -2.0 * u[g.u(i, ny - 1)] / h
+        }
     } else {
         (u[g.u(i, j)] - u[g.u(i, j - 1)]) / h
     };
     let dv_dx = if i == 0 {
-        if open(Side::Left) { 0.0 } else { 2.0 * v[g.v(0, j)] / h }
+        if open(Side::Left) {
+            0.0
+        } else {
+            2.0 * v[g.v(0, j)] / h
+        }
     } else if i == nx {
-        if open(Side::Right) { 0.0 } else { -2.0 * v[g.v(nx - 1, j)] / h }
+        if open(Side::Right) {
+            0.0
+        } else {
+            -2.0 * v[g.v(nx - 1, j)] / h
+        }
     } else {
         (v[g.v(i, j)] - v[g.v(i - 1, j)]) / h
     };

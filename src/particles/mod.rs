@@ -96,7 +96,11 @@ impl Props {
 
     /// The acceleration gravity `g` and the force and torque `f` give this disk.
     pub fn acceleration(&self, g: [f64; 2], f: [f64; 3]) -> [f64; 3] {
-        [g[0] + f[0] / self.mass, g[1] + f[1] / self.mass, f[2] / self.inertia]
+        [
+            g[0] + f[0] / self.mass,
+            g[1] + f[1] / self.mass,
+            f[2] / self.inertia,
+        ]
     }
 }
 

@@ -87,13 +87,18 @@ fn box_entity(view: &View, t: f64, w: f64, h: f64) -> SceneEntity {
             Side::Left => point(0.0, s),
             Side::Right => point(w, s),
         };
-        let length = if matches!(side, Side::Bottom | Side::Top) { w } else { h };
+        let length = if matches!(side, Side::Bottom | Side::Top) {
+            w
+        } else {
+            h
+        };
         let segment = |a: f64, b: f64, c: Color| line(0, vec![at(a), at(b)], 2.0, c);
         match sides[side as usize] {
             SideCondition::Wall => e.lines.push(segment(0.0, length, black)),
             SideCondition::Inflow { span, .. } => {
                 e.lines.push(segment(0.0, span[0], black));
-                e.lines.push(segment(span[0], span[1], color(0.1, 0.7, 0.2, 1.0)));
+                e.lines
+                    .push(segment(span[0], span[1], color(0.1, 0.7, 0.2, 1.0)));
                 e.lines.push(segment(span[1], length, black));
             }
             SideCondition::Open => e.lines.push(segment(0.0, length, OPEN)),
@@ -173,7 +178,11 @@ pub fn scene_update(view: &View, frame: &Frame, departed: &[usize]) -> SceneUpda
         }
     }
     let tethered = |id: usize| {
-        store.is_some_and(|s| s.records().get(id).is_some_and(|r| r.props.tether.is_some()))
+        store.is_some_and(|s| {
+            s.records()
+                .get(id)
+                .is_some_and(|r| r.props.tether.is_some())
+        })
     };
     let deletions = departed
         .iter()
