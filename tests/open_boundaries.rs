@@ -1,26 +1,13 @@
 //! Open boundaries: liquid flowing in and out through the sides (docs/validation.md,
 //! "Open boundaries"). Plane Poiseuille flow against its parabola, still water under an
 //! open top, a steady flume, a reservoir level reached from above and below, an inflow
-//! into the dam break's box with an open top, and the liquid's volume balanced exactly:
+//! (tests/stress_open_boundary.rs: an inflow into the dam break's box with an open top),
+//! and the liquid's volume balanced exactly:
 //! Σφ h² − its initial value = liquid_in − liquid_out at every frame.
 //!
 //! `cargo test --release --test open_boundaries -- --nocapture` prints the numbers.
 
 mod common;
-
-use sieveflow::summary::Frame;
-
-/// Σφ h² − V₀ − (in − out), relative to the larger of V₀ and the volume that passed.
-fn balance_error(frames: &[Frame], v0: f64) -> f64 {
-    frames
-        .iter()
-        .map(|fr| {
-            let (vin, vout) = (fr.liquid_in.unwrap(), fr.liquid_out.unwrap());
-            let v = fr.liquid_volume.unwrap();
-            (v - v0 - (vin - vout)).abs() / v0.max(vin).max(vout)
-        })
-        .fold(0.0, f64::max)
-}
 
 // ---------------------------------------------------------------------------------------
 // Plane Poiseuille flow
@@ -142,7 +129,7 @@ fn a_flume_reaches_a_steady_flow_with_its_volume_balanced() {
     let loaded = common::load("flume", &["fluid.cells=[64,32]"]);
     let (sim, frames) = common::run(&loaded);
     let v0 = frames[0].liquid_volume.unwrap();
-    let balance = balance_error(&frames, v0);
+    let balance = common::balance_error(&frames, v0);
     let q_in = 0.25 * 0.06;
     // the outflow rate over the last 2 s, from liquid_out
     let last = frames.last().unwrap();
@@ -187,7 +174,7 @@ fn reservoir(start: f64, level: f64) -> (Vec<(f64, f64)>, f64) {
     let loaded = common::load_text(&text, &[]);
     let (_, frames) = common::run(&loaded);
     let v0 = frames[0].liquid_volume.unwrap();
-    let balance = balance_error(&frames, v0);
+    let balance = common::balance_error(&frames, v0);
     (
         frames
             .iter()
@@ -233,45 +220,6 @@ fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
         );
         assert!(balance < 1e-10, "volume balance {balance:e}");
     }
-}
-
-// ---------------------------------------------------------------------------------------
-// Stress: an inflow into the dam break's box with an open top
-
-#[test]
-fn an_inflow_into_the_dam_break_box_with_an_open_top_stays_stable_and_balanced() {
-    let loaded = common::load(
-        "dambreak",
-        &[
-            "fluid.cells=[64,64]",
-            "time.end=2.0",
-            "time.output_interval=0.02",
-            "fluid.boundaries.left={kind=\"inflow\", velocity=0.5, span=[0.1, 0.3]}",
-            "fluid.boundaries.top={kind=\"open\"}",
-        ],
-    );
-    let (sim, frames) = common::run(&loaded);
-    let v0 = frames[0].liquid_volume.unwrap();
-    let balance = balance_error(&frames, v0);
-    let f = sim.fluid.as_ref().unwrap();
-    let (lo, hi) = f.phi_range();
-    let worst = frames
-        .iter()
-        .map(|f| f.max_liquid_speed.unwrap())
-        .fold(0.0, f64::max);
-    let last = frames.last().unwrap();
-    eprintln!(
-        "dam break + inflow 0.5 m/s, open top, 64² to 2 s: {} steps, liquid in {:.4} m², out \
-         {:.4} m², φ in [{lo:.1e}, {:.1e}], largest liquid speed {worst:.2} m/s, balance {balance:.1e}",
-        sim.steps,
-        last.liquid_in.unwrap(),
-        last.liquid_out.unwrap(),
-        hi - 1.0
-    );
-    assert!((last.liquid_in.unwrap() - 0.5 * 0.2 * 2.0).abs() < 1e-12);
-    assert!(balance < 1e-10, "volume balance {balance:e}");
-    assert!(lo > -1e-12 && hi < 1.0 + 1e-12, "φ in [{lo}, {hi}]");
-    assert!(worst < 10.0, "liquid speed {worst}");
 }
 
 // ---------------------------------------------------------------------------------------

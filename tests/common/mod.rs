@@ -254,3 +254,15 @@ pub fn synthetic_fluid_recording(out: &Path, nx: usize, ny: usize) -> (f64, [Vec
     rec.finish().unwrap();
     (h, [phi, p, alpha, u, v])
 }
+
+/// Σφ h² − V₀ − (in − out), relative to the larger of V₀ and the volume that passed.
+pub fn balance_error(frames: &[Frame], v0: f64) -> f64 {
+    frames
+        .iter()
+        .map(|fr| {
+            let (vin, vout) = (fr.liquid_in.unwrap(), fr.liquid_out.unwrap());
+            let v = fr.liquid_volume.unwrap();
+            (v - v0 - (vin - vout)).abs() / v0.max(vin).max(vout)
+        })
+        .fold(0.0, f64::max)
+}
