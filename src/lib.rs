@@ -14,6 +14,7 @@ pub mod sim; // the coupled step
 pub mod record; // the MCAP recording
 pub mod case; // TOML → scene
 pub mod run; // one run as the command line does it
+pub mod sweep; // many runs: the plan, local children, SLURM arrays, results.csv
 pub mod validation; // reference data (Martin & Moyce)
 
 /// `dir/.name.tmp-<pid>` beside `path`: outputs are written there and renamed into place.

@@ -22,6 +22,7 @@ const LAYERS: &[&str] = &[
     "record",
     "case",
     "run",
+    "sweep",
     "validation",
 ];
 

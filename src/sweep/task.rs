@@ -1,0 +1,131 @@
+//! One run of a sweep (`--task I`), the unit both back ends schedule: in-process, into the
+//! run's own folder.
+//!
+//! The folder holds `case.toml` (the resolved case it ran), `summary.json`, `run.mcap`,
+//! `log.txt`, `diagnosis.txt` (when it failed), `wall_seconds` and, written last,
+//! `exit_code`. A run is finished exactly when `exit_code` exists: an interrupted or
+//! killed run leaves none, so resuming redoes it, and a finished one is never run twice.
+
+use super::Plan;
+use crate::run::{self, RunError, RunOptions};
+use crate::sim::Stop;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+pub const EXIT_CODE: &str = "exit_code";
+pub const WALL_SECONDS: &str = "wall_seconds";
+pub const SUMMARY: &str = "summary.json";
+pub const DIAGNOSIS: &str = "diagnosis.txt";
+pub const LOG: &str = "log.txt";
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum TaskOutcome {
+    /// Already finished before (its exit code): kept.
+    Kept(i32),
+    /// Ran to an end: 0 completed, 1 failed (unstable, an output error), 2 bad input.
+    Finished(i32),
+    /// Stopped by Ctrl-C: no exit code written, so a resume redoes it.
+    Interrupted,
+}
+
+/// The exit code a finished run recorded, if it is finished.
+pub fn recorded_exit_code(dir: &Path) -> Option<i32> {
+    std::fs::read_to_string(dir.join(EXIT_CODE))
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+}
+
+/// Writes `text` to `dir/name` through a temporary file and a rename: a reader (or a
+/// resume) sees the whole file or none.
+pub fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<(), String> {
+    let path = dir.join(name);
+    let tmp = crate::temp_sibling(&path);
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, &path))
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Runs run `index` of the plan unless it is finished. `Err` only when its folder cannot
+/// be written.
+pub fn run_task(plan: &Plan, index: usize, interrupt: &AtomicBool) -> Result<TaskOutcome, String> {
+    let dir = plan.run_dir(index);
+    if let Some(code) = recorded_exit_code(&dir) {
+        return Ok(TaskOutcome::Kept(code));
+    }
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    for stale in [DIAGNOSIS, WALL_SECONDS] {
+        let _ = std::fs::remove_file(dir.join(stale));
+    }
+    let run = &plan.runs[index];
+    let mut log = Log::create(&dir.join(LOG))?;
+    let mut command = format!("sieveflow {}", plan.case.display());
+    for s in &run.sets {
+        command += &format!(" --set '{s}'");
+    }
+    log.line(&format!("run {index} of {}: {command}", plan.file.display()));
+    let opts = RunOptions {
+        case: plan.case.clone(),
+        out: Some(dir.join("run.mcap")),
+        summary: Some(dir.join(SUMMARY)),
+        sets: run.sets.clone(),
+        quiet: true,
+        progress: false,
+        live: None,
+    };
+    let started = Instant::now();
+    let (code, diagnosis) = match run::load(&opts) {
+        Err(RunError::Input(msg)) => (2, Some(format!("bad input: {msg}"))),
+        Err(e) => (1, Some(format!("{e:?}"))),
+        Ok(case) => {
+            write_atomic(&dir, "case.toml", &case.effective_toml)?;
+            match run::execute(&opts, case, interrupt) {
+                Ok((summary, _)) => {
+                    log.line(&format!(
+                        "completed: t = {:.4} s in {} steps",
+                        summary.end_time, summary.steps
+                    ));
+                    (0, None)
+                }
+                Err(RunError::Stopped {
+                    stop: Stop::Interrupted,
+                    ..
+                }) => {
+                    log.line("interrupted: no exit code written, a resume redoes this run");
+                    return Ok(TaskOutcome::Interrupted);
+                }
+                Err(RunError::Stopped {
+                    stop: Stop::Failed(why),
+                    ..
+                }) => (1, Some(format!("run failed: {why}"))),
+                Err(RunError::Output(msg)) | Err(RunError::Input(msg)) => (1, Some(msg)),
+            }
+        }
+    };
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(d) = &diagnosis {
+        log.line(d);
+        write_atomic(&dir, DIAGNOSIS, &format!("{d}\n"))?;
+    }
+    log.line(&format!("exit code {code}, {wall:.3} s wall"));
+    write_atomic(&dir, WALL_SECONDS, &format!("{wall:.3}\n"))?;
+    write_atomic(&dir, EXIT_CODE, &format!("{code}\n"))?;
+    Ok(TaskOutcome::Finished(code))
+}
+
+/// The run's log file; a line that cannot be written is dropped (the log is for people,
+/// the exit code file is the record).
+struct Log(std::fs::File);
+
+impl Log {
+    fn create(path: &PathBuf) -> Result<Log, String> {
+        std::fs::File::create(path)
+            .map(Log)
+            .map_err(|e| format!("cannot create {}: {e}", path.display()))
+    }
+    fn line(&mut self, text: &str) {
+        let _ = writeln!(self.0, "{text}");
+    }
+}
