@@ -215,14 +215,19 @@ fn only_the_runner_reads_the_case_file_and_nothing_imports_the_runner() {
         let top = m.first().map(String::as_str);
         for t in targets {
             match t.first().map(String::as_str) {
+                // `sweep` runs many runs: it is a runner too, above `run` (issue 16).
                 Some("case") => assert!(
-                    matches!(top, Some("case" | "run")),
+                    matches!(top, Some("case" | "run" | "sweep")),
                     "{} imports the case parser: solvers read `scene`",
                     name(m)
                 ),
-                Some("run") => assert_eq!(top, Some("run"), "{} imports the runner", name(m)),
+                Some("run") => assert!(
+                    matches!(top, Some("run" | "sweep")),
+                    "{} imports the runner",
+                    name(m)
+                ),
                 Some("sim") => assert!(
-                    matches!(top, Some("sim" | "run")),
+                    matches!(top, Some("sim" | "run" | "sweep")),
                     "{} imports the simulation from below",
                     name(m)
                 ),

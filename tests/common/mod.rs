@@ -116,6 +116,38 @@ pub fn sieveflow(dir: &Path, args: &[&str]) -> Output {
         .expect("run sieveflow")
 }
 
+/// The 4-run sweep of Fig. 2 (k × ζ) at 32², to t = 0.05 s, as `dir/<out>.toml` writing
+/// into `dir/<out>` (tests/sweep.rs, tests/sweep_slurm.rs); `extra` is appended.
+pub fn fig2_sweep(dir: &Path, out: &str, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"case = "{}"
+out = "{out}"
+mode = "product"
+[axes]
+"trapping.stiffness" = [1.0e4, 5.0e3]
+"trapping.damping_ratio" = [0.7071068, 0.1767767]
+"time.end" = [0.05]
+"fluid.cells" = [[32, 32]]
+[metrics]
+bottom_max_displacement = "particles[0].max_displacement"
+last_ke = "frames[-1].kinetic_energy"
+peak_speed = "max(frames[*].max_speed)"
+{extra}
+"#,
+        case_path("fig2").display()
+    );
+    let path = dir.join(format!("{out}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// results.csv without its last column (wall_seconds, the one that varies between runs).
+pub fn without_wall(csv: &str) -> Vec<String> {
+    csv.lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(rest, _)| rest).to_string())
+        .collect()
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reading a recording back: the mcap crate's reader, never the writer's state
 
