@@ -47,10 +47,19 @@ fn four_runs_with_two_jobs_give_the_table_and_a_resume_redoes_only_the_unfinishe
     assert_eq!(lines.len(), 5);
     let mut displacement = Vec::new();
     for (i, line) in lines[1..].iter().enumerate() {
-        assert!(line.starts_with(&format!("{i},\"[32, 32]\",0.05,")), "{line}");
+        assert!(
+            line.starts_with(&format!("{i},\"[32, 32]\",0.05,")),
+            "{line}"
+        );
         assert!(line.contains(",completed,0,"), "{line}");
         let run = out.join(format!("run-{i:04}"));
-        for f in ["case.toml", "summary.json", "run.mcap", "log.txt", "exit_code"] {
+        for f in [
+            "case.toml",
+            "summary.json",
+            "run.mcap",
+            "log.txt",
+            "exit_code",
+        ] {
             assert!(run.join(f).is_file(), "{run:?} lacks {f}");
         }
         common::assert_no_temp_files(&run);
@@ -76,7 +85,10 @@ fn four_runs_with_two_jobs_give_the_table_and_a_resume_redoes_only_the_unfinishe
     let o = sweep(&dir, &[serial.to_str().unwrap(), "--jobs", "1"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let csv_serial = read(&dir.join("serial/results.csv"));
-    assert_eq!(common::without_wall(&csv), common::without_wall(&csv_serial));
+    assert_eq!(
+        common::without_wall(&csv),
+        common::without_wall(&csv_serial)
+    );
 
     // resume: run 2 loses its exit code; runs 0, 1, 3 are kept untouched
     let kept = out.join("run-0001/summary.json");
@@ -85,7 +97,10 @@ fn four_runs_with_two_jobs_give_the_table_and_a_resume_redoes_only_the_unfinishe
     let o = sweep(&dir, &["--collect", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let pending = read(&out.join("results.csv"));
-    assert!(pending.lines().nth(3).unwrap().ends_with(",pending,,"), "{pending}");
+    assert!(
+        pending.lines().nth(3).unwrap().ends_with(",pending,,"),
+        "{pending}"
+    );
     let o = sweep(&dir, &[file.to_str().unwrap(), "--jobs", "2"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -96,7 +111,10 @@ fn four_runs_with_two_jobs_give_the_table_and_a_resume_redoes_only_the_unfinishe
         std::fs::metadata(&kept).unwrap().modified().unwrap(),
         kept_time
     );
-    assert_eq!(common::without_wall(&read(&out.join("results.csv"))), common::without_wall(&csv));
+    assert_eq!(
+        common::without_wall(&read(&out.join("results.csv"))),
+        common::without_wall(&csv)
+    );
     // a task of a finished run keeps it
     let o = sweep(&dir, &[file.to_str().unwrap(), "--task", "1"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
@@ -159,7 +177,10 @@ frames = "frames[-1].t"
     assert!(lines[1].contains(",failed,1,"), "{csv}");
     assert!(lines[2].contains(",completed,0,"), "{csv}");
     let diagnosis = read(&dir.join("out/run-0000/diagnosis.txt"));
-    assert!(diagnosis.contains("run failed") && diagnosis.contains("fluid velocity"), "{diagnosis}");
+    assert!(
+        diagnosis.contains("run failed") && diagnosis.contains("fluid velocity"),
+        "{diagnosis}"
+    );
     // the failed run's outputs are valid up to its last good frame: its last frame's time
     let t: f64 = lines[1].split(',').nth(2).unwrap().parse().unwrap();
     assert!(t > 0.0 && t < 0.001, "{t}");
@@ -195,12 +216,19 @@ fn bad_sweep_files_exit_2_naming_the_key_and_run_nothing() {
         let stderr = String::from_utf8_lossy(&o.stderr);
         eprintln!("{}", stderr.trim());
         assert_eq!(o.status.code(), Some(2), "{body}: {}", text(&o));
-        assert!(stderr.contains(&format!("bad{i}.toml: {key}")), "{body}: {stderr}");
+        assert!(
+            stderr.contains(&format!("bad{i}.toml: {key}")),
+            "{body}: {stderr}"
+        );
         assert!(stderr.contains(needle), "{body}: {stderr}");
         assert!(!dir.join("out").exists(), "{body}: something ran");
     }
     // a base case that is missing, and a task index out of range
-    std::fs::write(dir.join("nocase.toml"), "case = \"nope.toml\"\nout = \"out\"\n[axes]\n\"time.end\" = [0.05]\n").unwrap();
+    std::fs::write(
+        dir.join("nocase.toml"),
+        "case = \"nope.toml\"\nout = \"out\"\n[axes]\n\"time.end\" = [0.05]\n",
+    )
+    .unwrap();
     let o = sweep(&dir, &["nocase.toml"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("nocase.toml: case: "));
@@ -234,7 +262,10 @@ fn ctrl_c_stops_the_sweep_and_leaves_the_unfinished_runs_to_redo() {
     let first = dir.join("out/run-0000/exit_code");
     let started = Instant::now();
     while !first.exists() {
-        assert!(started.elapsed() < Duration::from_secs(60), "run 0 never finished");
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "run 0 never finished"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(100));
@@ -248,7 +279,10 @@ fn ctrl_c_stops_the_sweep_and_leaves_the_unfinished_runs_to_redo() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("run the same command again to resume"));
     let csv = read(&dir.join("out/results.csv"));
     eprintln!("{csv}");
-    assert!(csv.lines().nth(1).unwrap().contains(",completed,0,"), "{csv}");
+    assert!(
+        csv.lines().nth(1).unwrap().contains(",completed,0,"),
+        "{csv}"
+    );
     // run 1 was running: killed, no exit code, so a resume redoes it; run 2 never started
     assert!(!dir.join("out/run-0001/exit_code").exists());
     assert!(csv.lines().nth(2).unwrap().ends_with(",pending,,"), "{csv}");
@@ -280,7 +314,11 @@ fn fake_sbatch(dir: &Path) -> PathBuf {
 fn slurm_writes_an_array_and_a_dependent_collect_job_and_dry_run_submits_nothing() {
     let dir = common::scratch("slurm");
     let bin = fake_sbatch(&dir);
-    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
     let file = common::fig2_sweep(
         &dir,
         "fig2",
@@ -317,14 +355,26 @@ fn slurm_writes_an_array_and_a_dependent_collect_job_and_dry_run_submits_nothing
     let o = run(&[file.to_str().unwrap(), "--slurm"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("array job 42 (4 tasks), collect job 43"), "{stdout}");
-    assert!(stdout.contains("squeue") && stdout.contains("scontrol"), "{stdout}");
+    assert!(
+        stdout.contains("array job 42 (4 tasks), collect job 43"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("squeue") && stdout.contains("scontrol"),
+        "{stdout}"
+    );
     assert!(!stdout.contains("sacct"));
     let log = read(&dir.join("sbatch.log"));
     let calls: Vec<&str> = log.lines().collect();
     assert_eq!(calls.len(), 2, "{log}");
-    assert!(calls[0].starts_with("--parsable ") && calls[0].ends_with("slurm/array.sh"), "{log}");
-    assert!(calls[1].starts_with("--parsable --dependency=afterany:42 "), "{log}");
+    assert!(
+        calls[0].starts_with("--parsable ") && calls[0].ends_with("slurm/array.sh"),
+        "{log}"
+    );
+    assert!(
+        calls[1].starts_with("--parsable --dependency=afterany:42 "),
+        "{log}"
+    );
     let array = read(&dir.join("fig2/slurm/array.sh"));
     assert!(array.contains("#SBATCH --array=0-3%2"), "{array}");
     // the task an array would run, by hand: the run it names, into its folder
@@ -332,4 +382,18 @@ fn slurm_writes_an_array_and_a_dependent_collect_job_and_dry_run_submits_nothing
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(dir.join("fig2/run-0003/exit_code").is_file());
     assert!(!dir.join("fig2/run-0002").exists());
+}
+
+#[test]
+fn the_fig2_sweep_validates_and_lists_its_8_runs() {
+    let dir = common::scratch("fig2_sweep");
+    let file = common::root().join("cases/fig2_sweep.toml");
+    let o = sweep(&dir, &[file.to_str().unwrap(), "--dry-run"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("run 7: trapping.damping_ratio=0.1767767 trapping.stiffness=20000.0"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("8 runs into "), "{stdout}");
 }

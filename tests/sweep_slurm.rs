@@ -14,9 +14,8 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|paths| {
-        std::env::split_paths(&paths).any(|d| d.join(program).is_file())
-    })
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
 }
 
 fn text(o: &std::process::Output) -> String {
@@ -52,7 +51,15 @@ fn job_states(id: &str) -> Option<Vec<String>> {
 fn is_final(state: &str) -> bool {
     matches!(
         state,
-        "COMPLETED" | "FAILED" | "CANCELLED" | "TIMEOUT" | "NODE_FAIL" | "OUT_OF_MEMORY" | "PREEMPTED" | "BOOT_FAIL" | "DEADLINE"
+        "COMPLETED"
+            | "FAILED"
+            | "CANCELLED"
+            | "TIMEOUT"
+            | "NODE_FAIL"
+            | "OUT_OF_MEMORY"
+            | "PREEMPTED"
+            | "BOOT_FAIL"
+            | "DEADLINE"
     )
 }
 
@@ -73,7 +80,11 @@ fn a_sweep_as_a_slurm_array_gives_the_local_table() {
     let o = common::sieveflow(&dir, &["sweep", local.to_str().unwrap(), "--jobs", "2"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
 
-    let file = common::fig2_sweep(&dir, "slurm", "[slurm]\nmax_parallel = 2\ntime = \"00:05:00\"\n");
+    let file = common::fig2_sweep(
+        &dir,
+        "slurm",
+        "[slurm]\nmax_parallel = 2\ntime = \"00:05:00\"\n",
+    );
     let started = Instant::now();
     let o = common::sieveflow(&dir, &["sweep", file.to_str().unwrap(), "--slurm"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
@@ -103,7 +114,10 @@ fn a_sweep_as_a_slurm_array_gives_the_local_table() {
             Some(_) => {}
             None => {
                 // forgotten by the controller (MinJobAge): done if it wrote the table
-                assert!(results.is_file(), "the collect job {collect} vanished without results.csv");
+                assert!(
+                    results.is_file(),
+                    "the collect job {collect} vanished without results.csv"
+                );
                 break;
             }
         }
@@ -115,7 +129,10 @@ fn a_sweep_as_a_slurm_array_gives_the_local_table() {
         );
         std::thread::sleep(Duration::from_millis(250));
     }
-    eprintln!("array {array} and collect {collect} done in {:.1} s", started.elapsed().as_secs_f64());
+    eprintln!(
+        "array {array} and collect {collect} done in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
     if let Some(tasks) = job_states(&array) {
         assert_eq!(tasks.len(), 4, "{tasks:?}");
         assert!(tasks.iter().all(|s| s == "COMPLETED"), "{tasks:?}");
@@ -127,6 +144,8 @@ fn a_sweep_as_a_slurm_array_gives_the_local_table() {
         common::without_wall(&read(&dir.join("local/results.csv")))
     );
     for i in 0..4 {
-        assert!(dir.join(format!("slurm/slurm/task-{array}_{i}.out")).is_file());
+        assert!(dir
+            .join(format!("slurm/slurm/task-{array}_{i}.out"))
+            .is_file());
     }
 }

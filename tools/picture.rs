@@ -5,6 +5,8 @@
 //!   their anchors black, moving particles red, the box outlined.
 //! - `oscillator`: a trapping particle's displacement against the analytical damped free
 //!   oscillation, with the parameters taken from the case stored in the recording.
+//! - `sweep`: a sweep's results.csv (`sieveflow sweep`): a metric against an axis, one line
+//!   per value of another axis.
 //!
 //! Everything is read back from the file: particle positions from `/metrics`, diameters,
 //! anchors and spring constants from the `sieveflow.case` metadata record.
@@ -65,6 +67,28 @@ enum Command {
         #[arg(long, default_value_t = 700)]
         height: u32,
     },
+    /// A sweep's results.csv: a metric (--y) against an axis (--x), one line per value of
+    /// --group; rows that did not complete are left out (and counted on stderr).
+    Sweep {
+        /// The results.csv written by `sieveflow sweep`.
+        csv: PathBuf,
+        /// The column along x (an axis, e.g. trapping.stiffness): numbers.
+        #[arg(long)]
+        x: String,
+        /// The column along y (a metric, e.g. bottom_max_displacement).
+        #[arg(long)]
+        y: String,
+        /// One line per value of this column (e.g. trapping.damping_ratio).
+        #[arg(long)]
+        group: Option<String>,
+        /// Output .png [default: beside the table, <stem>_<y>.png].
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        #[arg(long, default_value_t = 900)]
+        width: u32,
+        #[arg(long, default_value_t = 600)]
+        height: u32,
+    },
 }
 
 fn main() -> ExitCode {
@@ -89,6 +113,15 @@ fn main() -> ExitCode {
             width,
             height,
         } => oscillator(&mcap, particle, out.as_deref(), (width, height)),
+        Command::Sweep {
+            csv,
+            x,
+            y,
+            group,
+            out,
+            width,
+            height,
+        } => sweep(&csv, &x, &y, group.as_deref(), out.as_deref(), (width, height)),
     };
     match result {
         Ok(paths) => {
@@ -669,4 +702,152 @@ fn draw_error(area: &Area, err: &[(f64, f64)], max_err: f64, u0: f64, t_end: f64
         MOVING_RED.stroke_width(2),
     ))?;
     Ok(())
+}
+
+/// One CSV line's cells (RFC 4180 quotes, as results.csv writes them).
+fn csv_cells(line: &str) -> Vec<String> {
+    let mut cells = Vec::new();
+    let mut cell = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => cells.push(std::mem::take(&mut cell)),
+            c => cell.push(c),
+        }
+    }
+    cells.push(cell);
+    cells
+}
+
+/// The line colours of the sweep plot, one per group.
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+fn sweep(
+    csv: &Path,
+    x_key: &str,
+    y_key: &str,
+    group: Option<&str>,
+    out: Option<&Path>,
+    size: (u32, u32),
+) -> Result<Vec<PathBuf>> {
+    let text = std::fs::read_to_string(csv).map_err(|e| format!("{}: {e}", csv.display()))?;
+    let mut lines = text.lines();
+    let header = csv_cells(lines.next().ok_or_else(|| format!("{}: empty", csv.display()))?);
+    let column = |name: &str| {
+        header.iter().position(|h| h == name).ok_or_else(|| {
+            format!(
+                "{}: no column `{name}`; the columns: {}",
+                csv.display(),
+                header.join(", ")
+            )
+        })
+    };
+    let (xi, yi) = (column(x_key)?, column(y_key)?);
+    let gi = group.map(column).transpose()?;
+    let si = column("status").ok();
+    // group value → (x, y), in the table's order
+    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut skipped = 0;
+    for line in lines {
+        let cells = csv_cells(line);
+        let completed = si.is_none_or(|i| cells.get(i).is_some_and(|s| s == "completed"));
+        let x = cells.get(xi).and_then(|c| c.parse::<f64>().ok());
+        let y = cells.get(yi).and_then(|c| c.parse::<f64>().ok());
+        match (completed, x, y) {
+            (true, Some(x), Some(y)) if x.is_finite() && y.is_finite() => {
+                let g = gi.and_then(|i| cells.get(i).cloned()).unwrap_or_default();
+                groups.entry(g).or_default().push((x, y));
+            }
+            _ => skipped += 1,
+        }
+    }
+    if skipped > 0 {
+        eprintln!("note: {skipped} rows left out (not completed, or {x_key} / {y_key} not a number)");
+    }
+    if groups.is_empty() {
+        return Err(format!("{}: no completed row with numbers in {x_key} and {y_key}", csv.display()));
+    }
+    for points in groups.values_mut() {
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let all = || groups.values().flatten();
+    let (x0, x1) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let pad = |a: f64, b: f64| {
+        let d = if b > a { 0.08 * (b - a) } else { 0.1 * a.abs().max(1e-12) };
+        (a - d, b + d)
+    };
+    let (x0, x1) = pad(x0, x1);
+    // from 0 when every value is positive (displacements, energies, speeds)
+    let (y0, y1) = match pad(y0.min(0.0), y1) {
+        (_, y1) if y0 >= 0.0 => (0.0, y1),
+        r => r,
+    };
+    let stem = csv
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "results".into());
+    let path = out.map(Path::to_path_buf).unwrap_or_else(|| {
+        csv.with_file_name(format!("{stem}_{}.png", y_key.replace(['/', '.'], "_")))
+    });
+    let root = BitMapBackend::new(&path, size).into_drawing_area();
+    let e = draw_err(&path);
+    root.fill(&WHITE).map_err(&e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .margin(15)
+        .margin_right(30)
+        .caption(format!("{y_key} against {x_key}"), ("sans-serif", 16))
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(&e)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .x_desc(x_key)
+        .y_desc(y_key)
+        .x_label_formatter(&|v| if *v == 0.0 { "0".into() } else { sig4(*v) })
+        .y_label_formatter(&|v| if *v == 0.0 { "0".into() } else { sig4(*v) })
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()
+        .map_err(&e)?;
+    for (n, (g, points)) in groups.iter().enumerate() {
+        let colour = PALETTE[n % PALETTE.len()];
+        let label = match group {
+            Some(k) => format!("{k} = {g}"),
+            None => y_key.to_string(),
+        };
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), colour.stroke_width(2)))
+            .map_err(&e)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+            .map_err(&e)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(&e)?;
+    root.present().map_err(&e)?;
+    Ok(vec![path.clone()])
 }

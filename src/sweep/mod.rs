@@ -152,10 +152,11 @@ pub fn plan(path: &Path) -> Result<Plan, SweepError> {
         }
     })?;
     // Relative paths are relative to the sweep file, so it runs from any folder.
-    let abs = std::path::absolute(path).map_err(|e| err(None, format!("cannot resolve the path: {e}")))?;
+    let abs = std::path::absolute(path)
+        .map_err(|e| err(None, format!("cannot resolve the path: {e}")))?;
     let base = abs.parent().map(Path::to_path_buf).unwrap_or_default();
-    let case_path = base.join(&file.case);
-    let out = base.join(&file.out);
+    let case_path = normalized(&base.join(&file.case));
+    let out = normalized(&base.join(&file.out));
     let mode = match file.mode.as_deref() {
         None | Some("product") => Mode::Product,
         Some("zip") => Mode::Zip,
@@ -217,7 +218,11 @@ pub fn plan(path: &Path) -> Result<Plan, SweepError> {
         case::load(&case_path, &run.sets).map_err(|e| {
             err(
                 Some("axes"),
-                format!("run {} ({}) does not validate: {e}", run.index, run.sets.join(" ")),
+                format!(
+                    "run {} ({}) does not validate: {e}",
+                    run.index,
+                    run.sets.join(" ")
+                ),
             )
         })?;
     }
@@ -250,6 +255,25 @@ pub fn plan(path: &Path) -> Result<Plan, SweepError> {
         metrics,
         slurm: file.slurm,
     })
+}
+
+/// `a/b/../c` → `a/c` without touching the disk (`out` need not exist yet), so messages
+/// and scripts name the folders plainly.
+fn normalized(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 fn reserved_column(name: &str) -> bool {

@@ -66,7 +66,11 @@ pub fn scripts(plan: &Plan, exe: &Path) -> Scripts {
         dir.join("collect-%j.out").display(),
     );
     collect += &common;
-    collect += &format!("exec {} sweep {} --collect\n", quote(exe), quote(&plan.file));
+    collect += &format!(
+        "exec {} sweep {} --collect\n",
+        quote(exe),
+        quote(&plan.file)
+    );
     Scripts {
         dir,
         array,
@@ -87,7 +91,10 @@ pub fn submit(scripts: &Scripts) -> Result<Submitted, String> {
         .map_err(|e| format!("cannot create {}: {e}", scripts.dir.display()))?;
     let array_path = scripts.dir.join("array.sh");
     let collect_path = scripts.dir.join("collect.sh");
-    for (path, text) in [(&array_path, &scripts.array), (&collect_path, &scripts.collect)] {
+    for (path, text) in [
+        (&array_path, &scripts.array),
+        (&collect_path, &scripts.collect),
+    ] {
         std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     let array = sbatch(&[], &array_path)?;
@@ -113,7 +120,13 @@ fn sbatch(args: &[&str], script: &Path) -> Result<String, String> {
         ));
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    let id = text.trim().split(';').next().unwrap_or("").trim().to_string();
+    let id = text
+        .trim()
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
         return Err(format!(
             "sbatch {} printed no job id: `{}`",

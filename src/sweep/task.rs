@@ -54,8 +54,7 @@ pub fn run_task(plan: &Plan, index: usize, interrupt: &AtomicBool) -> Result<Tas
     if let Some(code) = recorded_exit_code(&dir) {
         return Ok(TaskOutcome::Kept(code));
     }
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     for stale in [DIAGNOSIS, WALL_SECONDS] {
         let _ = std::fs::remove_file(dir.join(stale));
     }
@@ -65,7 +64,10 @@ pub fn run_task(plan: &Plan, index: usize, interrupt: &AtomicBool) -> Result<Tas
     for s in &run.sets {
         command += &format!(" --set '{s}'");
     }
-    log.line(&format!("run {index} of {}: {command}", plan.file.display()));
+    log.line(&format!(
+        "run {index} of {}: {command}",
+        plan.file.display()
+    ));
     let opts = RunOptions {
         case: plan.case.clone(),
         out: Some(dir.join("run.mcap")),

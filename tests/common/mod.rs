@@ -6,9 +6,9 @@
 pub mod stress;
 
 use sieveflow::case::{self, LoadedCase};
+use sieveflow::output::{FrameSink, View};
 use sieveflow::record::grid::FluidFields;
 use sieveflow::record::{Outcome, Recorder};
-use sieveflow::output::{FrameSink, View};
 use sieveflow::sim::{Simulation, Stop};
 use sieveflow::summary::Frame;
 use std::collections::BTreeMap;

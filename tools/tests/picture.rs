@@ -115,3 +115,44 @@ fn picture_tool_plots_the_oscillator_against_its_solution() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no particle 3"));
 }
+
+#[test]
+fn picture_tool_plots_a_sweep_table() {
+    let dir = common::scratch("sweep");
+    let csv = dir.join("results.csv");
+    // as `sieveflow sweep` writes it: a quoted cell, a failed row (left out)
+    std::fs::write(
+        &csv,
+        "run,fluid.cells,trapping.damping_ratio,trapping.stiffness,d,status,exit_code,wall_seconds\n\
+         0,\"[32, 32]\",0.7,5000.0,0.07,completed,0,1.0\n\
+         1,\"[32, 32]\",0.7,10000.0,0.04,completed,0,1.0\n\
+         2,\"[32, 32]\",0.18,5000.0,0.086,completed,0,1.0\n\
+         3,\"[32, 32]\",0.18,10000.0,,failed,1,1.0\n",
+    )
+    .unwrap();
+    let png = dir.join("plot.png");
+    let o = Command::new(PICTURE)
+        .args(["sweep", csv.to_str().unwrap(), "--x", "trapping.stiffness", "--y", "d"])
+        .args(["--group", "trapping.damping_ratio", "-o", png.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 rows left out"));
+    let (w, h, px) = png_pixels(&png);
+    assert_eq!((w, h), (900, 600));
+    // both groups' colours are drawn
+    let count = |c: [u8; 3]| {
+        (0..w)
+            .flat_map(|x| (0..h).map(move |y| (x, y)))
+            .filter(|&(x, y)| px(x, y) == c)
+            .count()
+    };
+    assert!(count([31, 119, 180]) > 50 && count([214, 39, 40]) > 50);
+    // a column that is not there is named with the ones that are
+    let o = Command::new(PICTURE)
+        .args(["sweep", csv.to_str().unwrap(), "--x", "stiffness", "--y", "d"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no column `stiffness`"));
+}
