@@ -87,7 +87,12 @@ fn a_sweep_as_a_slurm_array_gives_the_local_table() {
     );
     let started = Instant::now();
     let o = common::sieveflow(&dir, &["sweep", file.to_str().unwrap(), "--slurm"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "submitting failed (sbatch is on PATH: is a cluster up? `tools/slurm-cluster.sh start`)\n{}",
+        text(&o)
+    );
     let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
     eprintln!("{stdout}");
     // "array job A (4 tasks), collect job C"
