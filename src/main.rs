@@ -194,7 +194,10 @@ fn sweep_main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Ok(task::TaskOutcome::Finished(code)) => {
-                println!("run {i}: {} (exit code {code})", results::status_of(Some(code)));
+                println!(
+                    "run {i}: {} (exit code {code})",
+                    results::status_of(Some(code))
+                );
                 ExitCode::from(code.clamp(0, 255) as u8)
             }
             Ok(task::TaskOutcome::Interrupted) => {
@@ -229,7 +232,10 @@ fn sweep_main() -> ExitCode {
         }
         return match slurm::submit(&scripts) {
             Ok(ids) => {
-                println!("array job {} ({n} tasks), collect job {}", ids.array, ids.collect);
+                println!(
+                    "array job {} ({n} tasks), collect job {}",
+                    ids.array, ids.collect
+                );
                 println!(
                     "follow: squeue -t all -j {},{}; scontrol -o show job {}",
                     ids.array, ids.collect, ids.collect
@@ -279,9 +285,7 @@ fn sweep_main() -> ExitCode {
     }
     let code = collect(&plan, cli.quiet);
     if report.interrupted {
-        eprintln!(
-            "interrupted: run the same command again to resume (finished runs are kept)"
-        );
+        eprintln!("interrupted: run the same command again to resume (finished runs are kept)");
         return ExitCode::from(1);
     }
     if code != ExitCode::SUCCESS || report.failed > 0 {
