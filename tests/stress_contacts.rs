@@ -1,4 +1,4 @@
-//! Stability under stress (issue 7): a particle thrown at 20 m/s at a wall and at another
+//! Stability under stress: a particle thrown at 20 m/s at a wall and at another
 //! particle (at rest, head-on, a trapping one), with both contact models, without fluid, in
 //! gas and in liquid: it stays in the box and never passes through the other (no
 //! tunnelling). Checked after every step (tests/common/stress.rs).

@@ -1,4 +1,4 @@
-//! Stability under stress (issue 7), the long runs: a 10-second sloshing run with particles
+//! Stability under stress, the long runs: a 10-second sloshing run with particles
 //! (about 7 s), the dam break to t = 1 s at 128² (about 5 s each): its liquid speed after
 //! every step, and its frames' `max_speed` against Basilisk's; behind `#[ignore]`
 //! (`cargo test --release --test stress_dam_break -- --ignored --nocapture`), the same two at

@@ -1,4 +1,4 @@
-//! Stability under stress (issue 7): density ratios 1000 and 10000 with heavy and light
+//! Stability under stress: density ratios 1000 and 10000 with heavy and light
 //! particles in the dam break, and the gas speed at ratio 10000. Checked after every step
 //! (tests/common/stress.rs).
 

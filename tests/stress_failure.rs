@@ -1,4 +1,4 @@
-//! Stability under stress (issue 7), failures provoked on purpose: an absurd particle speed
+//! Stability under stress, failures provoked on purpose: an absurd particle speed
 //! stops the run with a diagnosis; through the binary, a CFL number set too high is refused
 //! as bad input, and a run that goes unstable stops with a diagnosis and valid outputs up to
 //! the last good frame.

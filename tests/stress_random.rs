@@ -1,4 +1,4 @@
-//! Stability under stress (issue 7): randomized scenes as property tests (fluid or none,
+//! Stability under stress: randomized scenes as property tests (fluid or none,
 //! disks of both kinds, both contact models): finite, conservative, inside the box and
 //! apart, checked after every step (tests/common/stress.rs). `PROPTEST_CASES=300
 //! STRESS_VERBOSE=1` for a longer search that prints every scene's numbers.

@@ -1,4 +1,4 @@
-//! Stability under stress (issue 7): spring stiffness up to 1e7 (the Fig. 2 scene, a spring
+//! Stability under stress: spring stiffness up to 1e7 (the Fig. 2 scene, a spring
 //! alone, Fig. 3's trapping particles). Checked after every step (tests/common/stress.rs).
 
 mod common;
