@@ -6,7 +6,7 @@
 #
 # Debian's munge, slurmctld, slurmd and slurm-client (installed with apt-get
 # --no-install-recommends when missing; needs root). The settings are those that work in
-# containers without systemd or cgroups (../shared/slurm.md): linuxproc process tracking,
+# containers without systemd or cgroups: linuxproc process tracking,
 # no task plugin, no accounting database, batch_sched_delay=0. State, spool, logs and pid
 # files live under $SIEVEFLOW_SLURM_DIR (default /tmp/sieveflow-slurm), wiped on start.
 set -euo pipefail

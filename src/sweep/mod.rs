@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// The sweep file as written (its keys: README.md, "A sweep", and docs/case-format.md).
+/// The sweep file as written (its keys: README.md, "A sweep").
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SweepFile {
