@@ -92,7 +92,12 @@ start_munge() {
 write_conf() {
   local host node
   host=$(hostname)
-  getent hosts "$host" >/dev/null || { log "the hostname $host does not resolve (add it to /etc/hosts)"; return 1; }
+  # slurmctld and slurmd find each other by the hostname: make it resolve to loopback.
+  if ! getent hosts "$host" >/dev/null; then
+    echo "127.0.0.1 $host" >>/etc/hosts \
+      || { log "the hostname $host does not resolve and /etc/hosts is not writable"; return 1; }
+    log "added $host to /etc/hosts"
+  fi
   # The node line as slurmd sees the machine: the real CPUs and memory.
   node=$(/usr/sbin/slurmd -C | head -n 1)
   mkdir -p /etc/slurm
