@@ -173,7 +173,7 @@ fn no_allocation_inside_the_time_step_with_the_fluid_and_the_dem() {
 #[test]
 #[ignore = "fails: rapier2d allocates in every step, 2 per step with 1 body (oscillator_c1), 3 with 8 \
             (fig3 32²): PhysicsPipeline::step takes its modified-bodies list with mem::take, and our \
-            per-step set_position (src/bodies/mod.rs, hand_free_motion_to_rapier) refills it; and the \
+            per-step set_position (src/contact/rapier.rs, hand_free_motion_to_rapier) refills it; and the \
             staged island solver builds a Vec<PaddedCursor> each step"]
 fn no_allocation_inside_the_time_step_with_rapier() {
     assert_none(RAPIER);

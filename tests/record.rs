@@ -464,7 +464,7 @@ fn a_failed_run_leaves_a_finished_recording() {
     let out = dir.join("failed.mcap");
     let case_path = common::case_path("oscillator_c4");
     // An absurd initial velocity: the run records its initial frame, then stops with a
-    // diagnosis naming the particle (its speed, beyond sim::SPEED_LIMIT).
+    // diagnosis naming the particle (its speed, beyond scene::SPEED_LIMIT).
     let o = common::sieveflow(
         &dir,
         &[
