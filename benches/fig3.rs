@@ -1,7 +1,7 @@
 //! The whole fig3 case (`cases/fig3.toml`, its default 128² grid and 8 particles) to
 //! t = 0.35 s, the paper's instant, through `run::execute` as the command line runs it:
-//! load, simulate, record the MCAP (into a temporary directory). Issue 7's target: under
-//! 2 s on one core. Numbers: docs/performance.md.
+//! load, simulate, record the MCAP (into a temporary directory). The target: under 2 s on
+//! one core (docs/performance.md, with the numbers).
 use criterion::{criterion_group, criterion_main, Criterion};
 use sieveflow::run::{self, RunOptions};
 use std::path::PathBuf;

@@ -30,8 +30,6 @@ pub struct Simulation {
     last_dt: f64,
     /// Index of the next output frame.
     next_frame: u64,
-    /// Which sides stop particles ([`Side`] order); through the others they leave.
-    particle_walls: [bool; 4],
     /// Particles found outside the box after a step, with the side they left by.
     leaving: Vec<(usize, Side)>,
 }
@@ -50,9 +48,7 @@ impl Simulation {
             f.reset_initial_volume();
             coupling = Some(c);
         }
-        let particle_walls = scene.particle_walls();
         Simulation {
-            particle_walls,
             scene,
             bodies,
             fluid,
@@ -90,7 +86,7 @@ impl Simulation {
     /// Particles that left through each side so far (`None` when every side is a wall
     /// for them).
     pub fn particles_left(&self) -> Option<LeftBySide> {
-        if self.particle_walls.iter().all(|&w| w) {
+        if self.scene.particle_walls().iter().all(|&w| w) {
             return None;
         }
         let mut n = LeftBySide::default();
@@ -221,6 +217,7 @@ impl Simulation {
             return Ok(());
         };
         let [w, h] = self.scene.size;
+        let particle_walls = self.scene.particle_walls();
         for slot in 0..bodies.len() {
             let s = bodies.state(slot);
             let p = bodies.particles.props(slot);
@@ -243,7 +240,7 @@ impl Simulation {
             // contact model failed.
             let beyond = [s.y < -r, s.y > h + r, s.x < -r, s.x > w + r];
             if let Some(k) = (0..4).find(|&k| beyond[k]) {
-                if self.particle_walls[k] {
+                if particle_walls[k] {
                     return Err(Stop::Failed(format!(
                         "particle {i} left the box: centre ({:.6}, {:.6}) m at t = {:.6} s",
                         s.x, s.y, self.t

@@ -177,35 +177,8 @@ fn provoke(name: &str, text: &str, sets: &[&str], needles: &[&str]) -> serde_jso
 
 #[test]
 fn a_run_that_goes_unstable_stops_with_a_diagnosis_and_valid_outputs() {
-    // An absurd stiffness far from its anchor: k = 2e8 N/m, released 0.3 m from the anchor,
-    // swings at up to √(k/m) 0.3 m = 1380 m/s and drives the fluid past the blow-up
-    // threshold (1000 m/s) after ≈ 0.17 ms, frames every 20 µs until then.
-    let text = r#"
-[domain]
-size = [1.0, 1.0]
-gravity = [0.0, -9.81]
-[time]
-end = 0.001
-output_interval = 2e-5
-[fluid]
-cells = [32, 32]
-liquid = { density = 1000.0, viscosity = 0.0 }
-gas = { density = 1.0, viscosity = 0.0 }
-[[fluid.liquid_boxes]]
-min = [0.0, 0.0]
-max = [1.0, 0.4]
-[[particles]]
-kind = "trapping"
-diameter = 0.1
-density = 1200.0
-stiffness = 2.0e8
-damping_ratio = 0.0
-center = [0.8, 0.6]
-anchor = [0.5, 0.6]
-[contact]
-restitution = 0.5
-friction = 0.3
-"#;
+    // An absurd stiffness far from its anchor (common::UNSTABLE_SPRING_CASE).
+    let text = common::UNSTABLE_SPRING_CASE;
     let s = provoke(
         "stiff",
         text,

@@ -123,39 +123,9 @@ fn four_runs_with_two_jobs_give_the_table_and_a_resume_redoes_only_the_unfinishe
 
 #[test]
 fn a_run_that_goes_unstable_is_recorded_and_the_sweep_goes_on() {
-    // tests/stress_failure.rs's provoked failure: k = 2e8 N/m released 0.3 m from its
-    // anchor blows the fluid up after ≈ 0.17 ms; k = 1e4 runs.
+    // common::UNSTABLE_SPRING_CASE blows the fluid up after ≈ 0.17 ms; k = 1e4 runs.
     let dir = common::scratch("unstable");
-    std::fs::write(
-        dir.join("case.toml"),
-        r#"
-[domain]
-size = [1.0, 1.0]
-gravity = [0.0, -9.81]
-[time]
-end = 0.001
-output_interval = 2e-5
-[fluid]
-cells = [32, 32]
-liquid = { density = 1000.0, viscosity = 0.0 }
-gas = { density = 1.0, viscosity = 0.0 }
-[[fluid.liquid_boxes]]
-min = [0.0, 0.0]
-max = [1.0, 0.4]
-[[particles]]
-kind = "trapping"
-diameter = 0.1
-density = 1200.0
-stiffness = 2.0e8
-damping_ratio = 0.0
-center = [0.8, 0.6]
-anchor = [0.5, 0.6]
-[contact]
-restitution = 0.5
-friction = 0.3
-"#,
-    )
-    .unwrap();
+    std::fs::write(dir.join("case.toml"), common::UNSTABLE_SPRING_CASE).unwrap();
     std::fs::write(
         dir.join("sweep.toml"),
         r#"case = "case.toml"

@@ -298,3 +298,33 @@ pub fn balance_error(frames: &[Frame], v0: f64) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+/// A run that goes unstable on purpose: a trapping particle on k = 2e8 N/m, released 0.3 m
+/// from its anchor, swings at up to √(k/m) 0.3 m = 1380 m/s and drives the fluid past the
+/// blow-up threshold (1000 m/s) after ≈ 0.17 ms; frames every 20 µs until then.
+pub const UNSTABLE_SPRING_CASE: &str = r#"
+[domain]
+size = [1.0, 1.0]
+gravity = [0.0, -9.81]
+[time]
+end = 0.001
+output_interval = 2e-5
+[fluid]
+cells = [32, 32]
+liquid = { density = 1000.0, viscosity = 0.0 }
+gas = { density = 1.0, viscosity = 0.0 }
+[[fluid.liquid_boxes]]
+min = [0.0, 0.0]
+max = [1.0, 0.4]
+[[particles]]
+kind = "trapping"
+diameter = 0.1
+density = 1200.0
+stiffness = 2.0e8
+damping_ratio = 0.0
+center = [0.8, 0.6]
+anchor = [0.5, 0.6]
+[contact]
+restitution = 0.5
+friction = 0.3
+"#;
