@@ -78,14 +78,25 @@ impl Coupling {
         self.footprints.push(Footprint::default());
     }
 
-    /// The disk in `slot` leaves: its solid fraction and mass leave the grid now (the
-    /// caller re-rasterizes the rest, which may share its cells).
+    /// The disk in `slot` leaves: its solid fraction and mass leave the grid now, and the
+    /// fluid around takes its place (the caller re-rasterizes the rest, which may share
+    /// its cells, and settles the liquid: `Fluid::solids_moved`).
     pub fn removing(&mut self, slot: usize, fluid: &mut Fluid) {
         let fp = self.footprints.remove(slot);
-        let (alpha, mass) = fluid.solids_mut();
+        for &(c, a) in &fp.cells {
+            fluid.vacate(c, a);
+        }
+        let solids = fluid.solids_mut();
         for &(c, _) in &fp.cells {
-            alpha[c] = 0.0;
-            mass[c] = 0.0;
+            solids.cell[c] = 0.0;
+            solids.mass[c] = 0.0;
+            solids.vacated.push(c);
+        }
+        for &(f, _) in &fp.u_faces {
+            solids.u_face[f] = 0.0;
+        }
+        for &(f, _) in &fp.v_faces {
+            solids.v_face[f] = 0.0;
         }
     }
 
@@ -95,11 +106,19 @@ impl Coupling {
         let (nx, ny, h) = (g.nx, g.ny, g.h);
         // Clear only what the disks covered last time.
         {
-            let (alpha, mass) = fluid.solids_mut();
+            let solids = fluid.solids_mut();
+            solids.vacated.extend_from_slice(solids.covered);
+            solids.covered.clear();
             for fp in &self.footprints {
                 for &(c, _) in &fp.cells {
-                    alpha[c] = 0.0;
-                    mass[c] = 0.0;
+                    solids.cell[c] = 0.0;
+                    solids.mass[c] = 0.0;
+                }
+                for &(f, _) in &fp.u_faces {
+                    solids.u_face[f] = 0.0;
+                }
+                for &(f, _) in &fp.v_faces {
+                    solids.v_face[f] = 0.0;
                 }
             }
         }
@@ -134,13 +153,14 @@ impl Coupling {
             } else {
                 1.0
             };
-            let (alpha, mass) = fluid.solids_mut();
+            let solids = fluid.solids_mut();
             for (c, a) in fp.cells.iter_mut() {
                 if *a < 1.0 {
                     *a = (*a * scale).min(1.0);
                 }
-                alpha[*c] = (alpha[*c] + *a).min(1.0);
-                mass[*c] += *a * sigma;
+                solids.cell[*c] = (solids.cell[*c] + *a).min(1.0);
+                solids.mass[*c] += *a * sigma;
+                solids.covered.push(*c);
             }
             // u-face control volumes: squares centred on (i h, (j + ½) h)
             for j in j0..j1 {
@@ -149,6 +169,7 @@ impl Coupling {
                         disk_square_fraction(s.x, s.y, r, (i as f64 - 0.5) * h, j as f64 * h, h);
                     if a > 0.0 {
                         fp.u_faces.push((g.u(i, j), a));
+                        solids.u_face[g.u(i, j)] = (solids.u_face[g.u(i, j)] + a).min(1.0);
                     }
                 }
             }
@@ -158,6 +179,7 @@ impl Coupling {
                         disk_square_fraction(s.x, s.y, r, i as f64 * h, (j as f64 - 0.5) * h, h);
                     if a > 0.0 {
                         fp.v_faces.push((g.v(i, j), a));
+                        solids.v_face[g.v(i, j)] = (solids.v_face[g.v(i, j)] + a).min(1.0);
                     }
                 }
             }

@@ -45,6 +45,7 @@ impl Simulation {
         if let (Some(f), Some(b)) = (fluid.as_mut(), bodies.as_ref()) {
             let mut c = Coupling::new(b);
             c.rasterize(b, f);
+            f.solids_placed();
             f.reset_initial_volume();
             coupling = Some(c);
         }
@@ -73,6 +74,7 @@ impl Simulation {
                 coupling.inserted();
             }
             coupling.rasterize(bodies, fluid);
+            fluid.solids_moved(); // the new disk displaces the liquid where it appears
         }
         id
     }
@@ -113,6 +115,7 @@ impl Simulation {
             coupling.removing(slot, fluid);
             bodies.remove(slot, self.t, through);
             coupling.rasterize(bodies, fluid);
+            fluid.solids_moved();
         } else {
             bodies.remove(slot, self.t, through);
         }
@@ -186,6 +189,7 @@ impl Simulation {
                 coupling.fluid_forces(fluid, bodies, dt); // Eq. 4
                 bodies.advance(dt); // Eqs. 5–9 (rapier: contacts; Eq. 7 springs)
                 coupling.rasterize(bodies, fluid); // α, mixture ρ at the new positions
+                fluid.solids_moved(); // the liquid the solids now cover moves aside
             }
             (fluid, bodies, _) => {
                 if let Some(fluid) = fluid {

@@ -1,7 +1,8 @@
 //! Particles added and removed in the middle of a run with a fluid, with both contact
-//! models: the liquid is untouched (Σφ bit for bit), the solid fraction in the grid is
-//! exactly that of the disks now in the run (no stale footprint), the run goes on
-//! conserving Σφ, the frames list only the disks present, the summary's records keep
+//! models: the liquid volume Σφ(1 − α) is unchanged by a disk appearing in the gas and
+//! grows by no more than the disk's area when one is removed (the fluid around takes its
+//! place), the solid fraction in the grid is exactly that of the disks now in the run (no
+//! stale footprint), the run goes on conserving the liquid volume, the frames list only the disks present, the summary's records keep
 //! every disk with the times it appeared and left, and the recording deletes the
 //! departed disk's entities.
 
@@ -15,16 +16,16 @@ use sieveflow::record::Recorder;
 use sieveflow::scene::{Kind, Particle};
 use sieveflow::sim::Simulation;
 
-fn phi_sum(sim: &Simulation) -> f64 {
-    sim.fluid.as_ref().unwrap().liquid_fraction().iter().sum()
+fn liquid_volume(sim: &Simulation) -> f64 {
+    sim.fluid.as_ref().unwrap().liquid_volume()
 }
 
 /// α of a fresh rasterization of the disks now in the run, on a copy of the fluid.
 fn fresh_solid_fraction(sim: &Simulation) -> Vec<f64> {
     let (bodies, mut fluid) = (sim.bodies.as_ref().unwrap(), sim.fluid.clone().unwrap());
-    let (alpha, mass) = fluid.solids_mut();
-    alpha.fill(0.0);
-    mass.fill(0.0);
+    let solids = fluid.solids_mut();
+    solids.cell.fill(0.0);
+    solids.mass.fill(0.0);
     Coupling::new(bodies).rasterize(bodies, &mut fluid);
     fluid.solid_fraction().to_vec()
 }
@@ -45,18 +46,19 @@ fn add_and_remove(model: &str) {
     let mcap = dir.join("run.mcap");
     let mut rec = Recorder::create(&mcap, &loaded.path, &loaded.effective_toml).unwrap();
     rec.frame(&sim.view(), &sim.frame());
-    let phi0 = phi_sum(&sim);
+    let disk_area = |d: f64| std::f64::consts::PI * 0.25 * d * d;
 
     step_to(&mut sim, 0.1);
     rec.frame(&sim.view(), &sim.frame());
     let (removed, t_removed) = (5, sim.t); // a moving particle (ids 0–3 are trapping)
-    let before = phi_sum(&sim);
+    let before = liquid_volume(&sim);
     assert!(sim.remove_particle(removed));
     assert!(!sim.remove_particle(removed), "removed twice");
-    assert_eq!(
-        phi_sum(&sim).to_bits(),
-        before.to_bits(),
-        "removal touched φ"
+    let grown = liquid_volume(&sim) - before;
+    assert!(
+        grown >= -1e-12 && grown <= disk_area(0.1) * (1.0 + 1e-9),
+        "{model}: removing a disk of area {} changed the liquid volume by {grown:e}",
+        disk_area(0.1)
     );
     assert_eq!(
         sim.fluid.as_ref().unwrap().solid_fraction(),
@@ -66,6 +68,7 @@ fn add_and_remove(model: &str) {
 
     // A new moving disk in the gas, 2 mm above the top trapping particle (id 3, centre
     // (0.6, 0.48), d = 0.1): it shares cut cells with it, and comes to rest on it.
+    let before_insert = liquid_volume(&sim);
     let added = sim.insert_particle(&Particle {
         kind: Kind::Moving,
         diameter: 0.06,
@@ -79,15 +82,16 @@ fn add_and_remove(model: &str) {
         added, 8,
         "ids are never reused: the case has 8 particles, 0–7"
     );
-    assert_eq!(
-        phi_sum(&sim).to_bits(),
-        before.to_bits(),
-        "insertion touched φ"
+    let change = (liquid_volume(&sim) - before_insert).abs() / before_insert;
+    assert!(
+        change < 1e-12,
+        "{model}: a disk appearing in the gas changed the liquid volume by {change:e}"
     );
+    let before = liquid_volume(&sim);
     let alpha = fresh_solid_fraction(&sim);
     assert_eq!(sim.fluid.as_ref().unwrap().solid_fraction(), &alpha[..]);
     let h = 1.0 / 64.0;
-    let disk_area: f64 = alpha.iter().sum::<f64>() * h * h;
+    let solid_area: f64 = alpha.iter().sum::<f64>() * h * h;
     let expected: f64 = sim
         .bodies
         .as_ref()
@@ -100,15 +104,24 @@ fn add_and_remove(model: &str) {
     // Cut cells are scaled to each disk's exact area; α is clipped at 1 where the
     // trapping disks' footprints touch, so the sum can only fall short.
     assert!(
-        disk_area <= expected * (1.0 + 1e-12) && disk_area > 0.99 * expected,
-        "Σα h² = {disk_area}, disks' area {expected}"
+        solid_area <= expected * (1.0 + 1e-12) && solid_area > 0.99 * expected,
+        "Σα h² = {solid_area}, disks' area {expected}"
     );
     rec.frame(&sim.view(), &sim.frame());
 
     // Remove the trapping particle under it: the cells the two share keep the new disk's α.
     step_to(&mut sim, 0.2);
     let (trapping, t_trapping) = (3, sim.t);
+    let drift = (liquid_volume(&sim) - before).abs() / before;
+    assert!(drift < 1e-10, "{model}: liquid volume drifted by {drift:e} in 0.1 s");
+    let before = liquid_volume(&sim);
     assert!(sim.remove_particle(trapping));
+    let grown = liquid_volume(&sim) - before;
+    assert!(
+        grown >= -1e-12 && grown <= disk_area(0.1) * (1.0 + 1e-9),
+        "{model}: removing the trapping disk changed the liquid volume by {grown:e}"
+    );
+    let before = liquid_volume(&sim);
     assert_eq!(
         sim.fluid.as_ref().unwrap().solid_fraction(),
         &fresh_solid_fraction(&sim)[..],
@@ -127,10 +140,9 @@ fn add_and_remove(model: &str) {
         "{model}: the added disk falls once its support goes ({})",
         new.y
     );
-    // Σφ is conserved by the VOF to round-off through both changes (tests/dam_break.rs
-    // bounds it by 1e-10 relative over a whole run).
-    let drift = (phi_sum(&sim) - phi0).abs() / phi0;
-    assert!(drift < 1e-11, "{model}: Σφ drifted by {drift:e}");
+    // and conserved again after it (docs/validation.md: 1e-10 relative over a whole run)
+    let drift = (liquid_volume(&sim) - before).abs() / before;
+    assert!(drift < 1e-10, "{model}: liquid volume drifted by {drift:e}");
 
     let info = sim.particle_info();
     assert_eq!(info.len(), 9);

@@ -152,37 +152,36 @@ fn heavy_disk_settles_and_rests_on_the_floor() {
 
 #[test]
 fn liquid_volume_is_conserved_as_a_disk_falls_through_the_surface() {
-    let mut drifts = Vec::new();
     for n in [32, 64] {
         let text = scene(n, 0.4, 2000.0, [0.5, 0.6], 0.6, "");
         let (sim, frames) = common::run(&common::load_text(&text, &[]));
         let fluid = sim.fluid.as_ref().unwrap();
-        // Σ φ over the whole grid (φ is also carried inside the disk): exact to round-off.
-        let phi_total: f64 = fluid.liquid_fraction().iter().sum::<f64>() * fluid.grid().cell_area();
-        let drift_phi = (phi_total - 0.4).abs() / 0.4;
-        // The liquid outside the solid, Σ φ (1 − α): the liquid that wets the solid part of
-        // the disk's cut cells is hidden from it, a ring one cell wide: first order in h.
+        // The liquid outside the solid, Σ φ (1 − α) h²: the VOF carries ψ = φ (1 − α)
+        // and the liquid the disk covers moves aside (fluid/displace.rs), so only
+        // round-off changes it.
         let v0 = frames[0].liquid_volume.unwrap();
         let worst = frames
             .iter()
             .map(|f| (f.liquid_volume.unwrap() - v0).abs() / v0)
             .fold(0.0, f64::max);
+        // φ, the liquid fraction of each cell's fluid part, stays in [0, 1] unclipped
+        // (within the settling's slack of 1e-13 h² over the fluid part).
+        let (phi, alpha) = (fluid.liquid_fraction(), fluid.solid_fraction());
+        let outside = phi
+            .iter()
+            .zip(alpha)
+            .filter(|(_, &a)| a < 1.0 - 1e-3)
+            .map(|(&f, _)| (-f).max(f - 1.0))
+            .fold(0.0, f64::max);
         let y_end = frames.last().unwrap().particles[0].y;
-        eprintln!("{n}², falling disk (to y = {y_end:.3}): Σφ drift {drift_phi:.2e}, liquid volume drift {worst:.2e}");
+        eprintln!("{n}², falling disk (to y = {y_end:.3}): liquid volume drift {worst:.2e}, φ outside [0, 1] by {outside:.1e}");
         assert!(
             y_end < 0.3,
             "the disk should have crossed the surface (y = {y_end})"
         );
-        assert!(drift_phi < 1e-10, "Σφ drift {drift_phi}");
-        drifts.push(worst);
+        assert!(worst < 1e-10, "{n}²: liquid volume drift {worst:e}");
+        assert!(outside < 1e-9, "{n}²: φ outside [0, 1] by {outside:e}");
     }
-    // measured 3.35e-3 (32²), 1.68e-3 (64²), 8.5e-4 (128²): halves with h
-    let order = (drifts[0] / drifts[1]).log2();
-    assert!(
-        (0.7..1.5).contains(&order),
-        "drift {drifts:?}: order {order}"
-    );
-    assert!(drifts[1] < 2.5e-3, "64² liquid volume drift {}", drifts[1]);
 }
 
 /// Σ ρ_f u_f h² over the x-faces: the x-momentum of fluid + solids in the one-fluid model.

@@ -83,12 +83,12 @@ friction = 0.3
     });
     eprintln!(
         "10 s sloshing: {} steps in {:.1} s wall; largest fluid speed {:.2} m/s, particle speed {:.2} m/s, \
-         Σφ drift {:.1e}, pair overlap {:.4} (r1 + r2), wall {:.4} r, trapping displacement {:.4} m",
+         liquid volume drift {:.1e}, pair overlap {:.4} (r1 + r2), wall {:.4} r, trapping displacement {:.4} m",
         st.steps,
         started.elapsed().as_secs_f64(),
         st.max_speed,
         st.max_particle_speed,
-        st.phi_drift,
+        st.volume_drift,
         st.pair_overlap,
         st.wall_overlap,
         st.max_displacement
@@ -96,7 +96,7 @@ friction = 0.3
     r.unwrap_or_else(|e| panic!("{e:?}"));
     // stepped without `run`, the last step is not shortened to land on the end time
     assert!(sim.t >= 10.0 - 1e-12 && sim.t < 10.0 + c.scene.max_dt);
-    assert!(st.phi_drift < 1e-10);
+    assert!(st.volume_drift < 1e-10);
     assert!(st.pair_overlap < RAPIER_ALLOWED && st.wall_overlap < 2.0 * RAPIER_ALLOWED);
     // The collapse of the step hits the right wall at t ≈ 0.4 s and the gas squeezed there
     // reaches 14 m/s (t < 1 s), the dam break's gas bursts (docs/validation.md, stress); after
@@ -161,7 +161,7 @@ fn dam_break_liquid_speed(n: usize) {
         "{n}²: largest liquid speed {:.2} m/s",
         st.max_liquid_speed
     );
-    assert!(st.phi_drift < 1e-10, "{n}²: Σφ drift {:e}", st.phi_drift);
+    assert!(st.volume_drift < 1e-10, "{n}²: liquid volume drift {:e}", st.volume_drift);
 }
 
 #[test]

@@ -59,7 +59,7 @@ fn density_ratios_1000_and_10000_with_heavy_and_light_disks() {
                 "ratio {ratio:.0}, sigma {sigma}: {} steps, |dSum(phi)|/Sum(phi) {:.1e}, phi in [{lo:.1e}, 1 + {:.1e}], \
                  max fluid speed {:.2} m/s, max particle speed {:.2} m/s, column disk y {:.4} m, gas disk y {:.4} m, wall {:.4} r",
                 st.steps,
-                st.phi_drift,
+                st.volume_drift,
                 hi - 1.0,
                 st.max_speed,
                 st.max_particle_speed,
@@ -68,7 +68,7 @@ fn density_ratios_1000_and_10000_with_heavy_and_light_disks() {
                 st.wall_overlap
             );
             r.unwrap_or_else(|e| panic!("ratio {ratio}, sigma {sigma}: {e:?}"));
-            assert!(st.phi_drift < 1e-10, "liquid volume drift {}", st.phi_drift);
+            assert!(st.volume_drift < 1e-10, "liquid volume drift {}", st.volume_drift);
             assert!(
                 lo > -1e-12 && hi < 1.0 + 1e-12,
                 "phi out of [0, 1]: [{lo}, {hi}]"

@@ -164,8 +164,8 @@ fn check_random_scene(s: &RandomScene) -> Result<Stats, TestCaseError> {
     });
     let why = |m: String| TestCaseError::fail(format!("{m}\n{text}"));
     r.map_err(|e| why(format!("stopped: {e:?}")))?;
-    if st.phi_drift > 1e-10 {
-        return Err(why(format!("liquid volume drift {:e}", st.phi_drift)));
+    if st.volume_drift > 1e-10 {
+        return Err(why(format!("liquid volume drift {:e}", st.volume_drift)));
     }
     if phi_range.0 < -1e-12 || phi_range.1 > 1.0 + 1e-12 {
         return Err(why(format!("phi out of [0, 1]: {phi_range:?}")));
@@ -198,7 +198,7 @@ proptest! {
             eprintln!(
                 "model {} cells {:?} disks {}: steps {} pair {:.4} wall {:.4} drift {:.1e} speed {:.2} dt {:.1e}",
                 if s.dem { "dem" } else { "rapier" }, s.cells, s.disks.len(), st.steps,
-                st.pair_overlap, st.wall_overlap, st.phi_drift, st.max_speed, st.max_dt
+                st.pair_overlap, st.wall_overlap, st.volume_drift, st.max_speed, st.max_dt
             );
         }
     }

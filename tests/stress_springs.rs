@@ -40,7 +40,7 @@ fn stiff_springs_up_to_1e7_in_the_fig2_scene_stay_bounded() {
             st.max_displacement,
             kf * st.max_displacement
         );
-        assert!(st.phi_drift < 1e-10);
+        assert!(st.volume_drift < 1e-10);
         assert!(st.max_speed < 10.0);
     }
 }
@@ -101,5 +101,5 @@ fn stiff_trapping_particles_hold_the_moving_ones_in_fig3() {
     assert_eq!(ret.moving_downstream, 0);
     assert!(st.max_displacement < 1e-3);
     assert!(st.pair_overlap < 0.05);
-    assert!(st.phi_drift < 1e-10);
+    assert!(st.volume_drift < 1e-10);
 }

@@ -10,6 +10,7 @@
 pub mod advect;
 pub mod boundary;
 mod diagnostics;
+mod displace;
 pub mod grid;
 mod init;
 pub mod pressure;
@@ -18,6 +19,17 @@ pub mod vof;
 
 use crate::scene::{FluidParams, Side};
 pub use grid::Grid;
+
+/// The coupling's view of the solids in the grid (`Fluid::solids_mut`).
+pub struct SolidsMut<'a> {
+    pub cell: &'a mut [f64],
+    pub mass: &'a mut [f64],
+    pub u_face: &'a mut [f64],
+    pub v_face: &'a mut [f64],
+    /// The cells covered now and before (`Fluid::covered`, `Fluid::vacated`).
+    pub covered: &'a mut Vec<usize>,
+    pub vacated: &'a mut Vec<usize>,
+}
 
 #[derive(Clone)]
 pub struct Fluid {
@@ -37,6 +49,21 @@ pub struct Fluid {
     /// Solid fraction α and solid mass density Σ α_k σ_k of every cell (coupling.rs).
     solid: Vec<f64>,
     solid_mass: Vec<f64>,
+    /// Solid fraction of every u- and v-face control volume (coupling.rs).
+    solid_u: Vec<f64>,
+    solid_v: Vec<f64>,
+    /// Liquid volume fraction of each whole cell, ψ = φ (1 − α): what the VOF conserves
+    /// where solids cut the grid (displace.rs).
+    liquid: Vec<f64>,
+    /// Each cell's fluid part 1 − α as the last VOF step carried it (displace.rs), and
+    /// whether a VOF step ran since the solids last moved.
+    carried_open: Vec<f64>,
+    transported: bool,
+    /// The cells a solid covers now (with repeats where disks share a cell), and those
+    /// it covered before the last rasterization.
+    covered: Vec<usize>,
+    vacated: Vec<usize>,
+    displacement: displace::Displacement,
     has_solids: bool,
     /// Pressure acceleration −(1/ρ_f) ∂p/∂x_i on every face from the last projection (the
     /// operator Eq. 4 integrates).
@@ -93,6 +120,14 @@ impl Fluid {
             rho_mix: vec![0.0; grid.cells()],
             solid: vec![0.0; grid.cells()],
             solid_mass: vec![0.0; grid.cells()],
+            solid_u: vec![0.0; grid.u_faces()],
+            solid_v: vec![0.0; grid.v_faces()],
+            liquid: Vec::new(),
+            carried_open: Vec::new(),
+            transported: false,
+            covered: Vec::new(),
+            vacated: Vec::new(),
+            displacement: displace::Displacement::new(&grid),
             has_solids: false,
             accel_x: vec![0.0; grid.u_faces()],
             accel_y: vec![0.0; grid.v_faces()],
@@ -189,10 +224,78 @@ impl Fluid {
         sum * self.grid.cell_area()
     }
 
-    /// Solid fraction and solid mass per cell, to be filled by the coupling.
-    pub fn solids_mut(&mut self) -> (&mut [f64], &mut [f64]) {
-        self.has_solids = true;
-        (&mut self.solid, &mut self.solid_mass)
+    /// The solid fraction and solid mass of every cell and the solid fraction of every
+    /// face control volume, to be filled by the coupling; `solids_placed` or
+    /// `solids_moved` must follow.
+    pub fn solids_mut(&mut self) -> SolidsMut<'_> {
+        if !self.has_solids {
+            self.has_solids = true;
+            self.liquid = self.phi.clone(); // no solid yet: ψ = φ
+            self.carried_open = vec![1.0; self.grid.cells()];
+        }
+        SolidsMut {
+            cell: &mut self.solid,
+            mass: &mut self.solid_mass,
+            u_face: &mut self.solid_u,
+            v_face: &mut self.solid_v,
+            covered: &mut self.covered,
+            vacated: &mut self.vacated,
+        }
+    }
+
+    /// The solids are in the grid for the first time: they hold no liquid, ψ = φ (1 − α)
+    /// (the liquid boxes say where liquid is, the disks cut it out).
+    pub fn solids_placed(&mut self) {
+        // the work lists near the solids: their cells and a ring around them, with margin
+        let near = 4 * self.covered.len();
+        self.displacement.reserve(near);
+        self.vacated.reserve(near);
+        self.covered.reserve(near);
+        for ((l, &f), &a) in self.liquid.iter_mut().zip(&self.phi).zip(&self.solid) {
+            *l = f * (1.0 - a);
+        }
+        for (o, &a) in self.carried_open.iter_mut().zip(&self.solid) {
+            *o = 1.0 - a;
+        }
+    }
+
+    /// The solids moved, or one was added or removed: after a VOF step each cell near them
+    /// keeps its composition in its new fluid part; a disk added or removed between steps
+    /// displaces the liquid where it appears (or leaves the fluid that took its place);
+    /// then any overfill moves to the nearest room and φ = ψ / (1 − α) (displace.rs).
+    pub fn solids_moved(&mut self) {
+        let g = self.grid;
+        if self.transported {
+            self.displacement
+                .follow(&g, &mut self.liquid, &self.solid, &mut self.carried_open);
+            self.transported = false;
+        } else {
+            self.displacement.forget_region();
+            for (o, &a) in self.carried_open.iter_mut().zip(&self.solid) {
+                *o = 1.0 - a;
+            }
+        }
+        self.displacement.settle(
+            &g,
+            &mut self.liquid,
+            &self.solid,
+            &mut self.phi,
+            [&self.covered, &self.vacated],
+        );
+        self.vacated.clear();
+        self.update_density();
+    }
+
+    /// A solid leaves the fraction `share` of cell `c`: the fluid there, as the cell's φ
+    /// says, takes its place (the caller then re-rasterizes and calls `solids_moved`).
+    pub fn vacate(&mut self, c: usize, share: f64) {
+        self.liquid[c] += share * self.phi[c];
+    }
+
+    /// Liquid the last settling could not place within bounds (fraction of h²; 0 unless
+    /// the work limit of displace.rs was reached).
+    pub fn unsettled_liquid(&self) -> f64 {
+        self.displacement.unsettled
     }
 
     /// Cell mixture density used by the projection [kg/m³].
@@ -249,8 +352,17 @@ impl Fluid {
         let t0 = std::time::Instant::now();
         self.rho_old.copy_from_slice(&self.rho);
         let boundary = self.boundary.as_ref();
+        let solids = self.has_solids.then(|| vof::Solids {
+            cell: &self.solid,
+            u_face: &self.solid_u,
+            v_face: &self.solid_v,
+            liquid: &mut self.liquid,
+            open: &mut self.carried_open,
+        });
+        self.transported = self.has_solids;
+        let phi = &mut self.phi;
         self.vof
-            .advect(&g, &mut self.phi, &self.u, &self.v, dt, boundary); // 1. Eq. 3
+            .advect(&g, phi, &self.u, &self.v, dt, boundary, solids); // 1. Eq. 3
         self.liquid_in += self.vof.entered * g.cell_area();
         self.liquid_out += self.vof.left * g.cell_area();
         self.update_density();

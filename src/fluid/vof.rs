@@ -205,6 +205,7 @@ impl Vof {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn sweep(
         &mut self,
         g: &Grid,
@@ -213,6 +214,7 @@ impl Vof {
         dt: f64,
         along_x: bool,
         boundary: Option<&Boundary>,
+        solids: Option<&mut Solids>,
     ) {
         self.reconstruct(g, phi);
         let k = dt / g.h;
@@ -220,44 +222,80 @@ impl Vof {
         if let Some(b) = boundary {
             self.boundary_fluxes(g, phi, vel, k, b, along_x);
         }
+        // With solids, only a face's fluid part 1 − α_f carries liquid.
+        let face_solid = solids.as_ref().map(|s| if along_x { s.u_face } else { s.v_face });
+        let open = |f: usize, flux: f64| match face_solid {
+            Some(a) => (1.0 - a[f]) * flux,
+            None => flux,
+        };
         if along_x {
             for j in 0..ny {
                 for i in 1..nx {
-                    let sigma = vel[g.u(i, j)] * k;
+                    let f = g.u(i, j);
+                    let sigma = vel[f] * k;
                     let donor = if sigma > 0.0 {
                         g.c(i - 1, j)
                     } else {
                         g.c(i, j)
                     };
-                    self.flux_x[g.u(i, j)] = self.face_flux(phi, donor, sigma, true);
-                }
-            }
-            for j in 0..ny {
-                for i in 0..nx {
-                    let (w, e) = (g.u(i, j), g.u(i + 1, j));
-                    let c = g.c(i, j);
-                    phi[c] += -(self.flux_x[e] - self.flux_x[w])
-                        + self.compress[c] * (vel[e] - vel[w]) * k;
+                    self.flux_x[f] = open(f, self.face_flux(phi, donor, sigma, true));
                 }
             }
         } else {
             for j in 1..ny {
                 for i in 0..nx {
-                    let sigma = vel[g.v(i, j)] * k;
+                    let f = g.v(i, j);
+                    let sigma = vel[f] * k;
                     let donor = if sigma > 0.0 {
                         g.c(i, j - 1)
                     } else {
                         g.c(i, j)
                     };
-                    self.flux_y[g.v(i, j)] = self.face_flux(phi, donor, sigma, false);
+                    self.flux_y[f] = open(f, self.face_flux(phi, donor, sigma, false));
                 }
             }
-            for j in 0..ny {
-                for i in 0..nx {
-                    let (s, n) = (g.v(i, j), g.v(i, j + 1));
-                    let c = g.c(i, j);
-                    phi[c] += -(self.flux_y[n] - self.flux_y[s])
-                        + self.compress[c] * (vel[n] - vel[s]) * k;
+        }
+        // ψ ← ψ − (F₊ − F₋) + c (σ₊ − σ₋); ψ is φ itself where no solid cuts the grid
+        let flux = if along_x { &self.flux_x } else { &self.flux_y };
+        let faces = |i: usize, j: usize| {
+            if along_x {
+                (g.u(i, j), g.u(i + 1, j))
+            } else {
+                (g.v(i, j), g.v(i, j + 1))
+            }
+        };
+        match solids {
+            None => {
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let (m, p) = faces(i, j);
+                        let c = g.c(i, j);
+                        phi[c] += -(flux[p] - flux[m]) + self.compress[c] * (vel[p] - vel[m]) * k;
+                    }
+                }
+            }
+            Some(s) => {
+                let face_solid = if along_x { s.u_face } else { s.v_face };
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let (m, p) = faces(i, j);
+                        let c = g.c(i, j);
+                        let (a, am, ap) = (s.cell[c], face_solid[m], face_solid[p]);
+                        // A covered cell takes only what crosses its open faces: its
+                        // dilatation terms add up to c Δt ∇·u = 0 over the two sweeps.
+                        let dilatation = if a < 1.0 { vel[p] - vel[m] } else { 0.0 } * k;
+                        s.liquid[c] += -(flux[p] - flux[m]) + self.compress[c] * dilatation;
+                        if a == 0.0 && am == 0.0 && ap == 0.0 {
+                            phi[c] = s.liquid[c]; // no solid near: φ = ψ, the fluid part 1
+                            continue;
+                        }
+                        // The fluid part as the same sweep carries it (what ψ of a full
+                        // cell becomes): φ = ψ / that is the next sweep's donor fraction.
+                        s.open[c] += -((1.0 - ap) * vel[p] - (1.0 - am) * vel[m]) * k + dilatation;
+                        if s.open[c] > 0.0 {
+                            phi[c] = (s.liquid[c] / s.open[c]).clamp(0.0, 1.0);
+                        }
+                    }
                 }
             }
         }
@@ -266,7 +304,10 @@ impl Vof {
     /// Advances φ over `dt` with the face velocities `u`, `v` (divergence-free); leaves
     /// the face fluxes in `flux_x`, `flux_y` for the mass-consistent momentum advection,
     /// and what crossed the boundary in `entered`, `left`. `boundary`: `None` for a closed
-    /// box (no flux through its faces).
+    /// box (no flux through its faces). `solids`: where disks cut the grid, the sweeps
+    /// carry the cells' liquid ψ = φ (1 − α) and fluid part 1 − α through the faces' fluid
+    /// parts, and leave φ = the ratio of the two (displace.rs takes it from there).
+    #[allow(clippy::too_many_arguments)]
     pub fn advect(
         &mut self,
         g: &Grid,
@@ -275,18 +316,31 @@ impl Vof {
         v: &[f64],
         dt: f64,
         boundary: Option<&Boundary>,
+        mut solids: Option<Solids>,
     ) {
         for (c, &f) in self.compress.iter_mut().zip(phi.iter()) {
             *c = if f > 0.5 { 1.0 } else { 0.0 };
         }
         (self.entered, self.left) = (0.0, 0.0);
         let x_first = self.x_first;
-        self.sweep(g, phi, if x_first { u } else { v }, dt, x_first, boundary);
+        let (first, second) = if x_first { (u, v) } else { (v, u) };
+        self.sweep(g, phi, first, dt, x_first, boundary, solids.as_mut());
         self.phi_mid.copy_from_slice(phi);
-        self.sweep(g, phi, if x_first { v } else { u }, dt, !x_first, boundary);
+        self.sweep(g, phi, second, dt, !x_first, boundary, solids.as_mut());
         self.last_x_first = x_first;
         self.x_first = !x_first;
     }
+}
+
+/// The solids as the sweeps see them: the solid fraction α of every cell and of every
+/// u- and v-face control volume; the cells' liquid ψ = φ (1 − α) they carry, and their
+/// fluid part 1 − α, which they carry along too (displace.rs).
+pub struct Solids<'a> {
+    pub cell: &'a [f64],
+    pub u_face: &'a [f64],
+    pub v_face: &'a [f64],
+    pub liquid: &'a mut [f64],
+    pub open: &'a mut [f64],
 }
 
 #[cfg(test)]

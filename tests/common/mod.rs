@@ -287,7 +287,7 @@ pub fn synthetic_fluid_recording(out: &Path, nx: usize, ny: usize) -> (f64, [Vec
     (h, [phi, p, alpha, u, v])
 }
 
-/// Σφ h² − V₀ − (in − out), relative to the larger of V₀ and the volume that passed.
+/// Σφ(1 − α) h² − V₀ − (in − out), relative to the larger of V₀ and the volume that passed.
 pub fn balance_error(frames: &[Frame], v0: f64) -> f64 {
     frames
         .iter()

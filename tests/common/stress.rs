@@ -15,8 +15,9 @@ pub struct Stats {
     pub pair_overlap: f64,
     /// Largest (r − distance to a wall)/r over particles, walls and steps.
     pub wall_overlap: f64,
-    /// Largest |Σφ − Σφ(0)|/Σφ(0) (Σφ over the whole grid, solids included).
-    pub phi_drift: f64,
+    /// Largest relative change of the liquid volume Σφ(1 − α)h² (the liquid outside the
+    /// solids) over the steps.
+    pub volume_drift: f64,
     /// Largest fluid speed at a cell centre, gas included [m/s].
     pub max_speed: f64,
     /// Largest speed at the centre of a liquid cell (φ > ½) [m/s].
@@ -31,14 +32,12 @@ pub struct Stats {
     pub touched: Vec<(usize, usize)>,
 }
 
-pub fn phi_sum(sim: &Simulation) -> Option<f64> {
-    sim.fluid
-        .as_ref()
-        .map(|f| f.liquid_fraction().iter().sum::<f64>())
+pub fn liquid_volume(sim: &Simulation) -> Option<f64> {
+    sim.fluid.as_ref().map(|f| f.liquid_volume())
 }
 
 impl Stats {
-    pub fn observe(&mut self, sim: &Simulation, phi0: Option<f64>) {
+    pub fn observe(&mut self, sim: &Simulation, volume0: Option<f64>) {
         let [w, h] = sim.scene.size;
         if let Some(b) = &sim.bodies {
             let n = b.len();
@@ -70,10 +69,10 @@ impl Stats {
                 }
             }
         }
-        if let (Some(f), Some(p0)) = (&sim.fluid, phi0) {
-            let p = phi_sum(sim).unwrap();
+        if let (Some(f), Some(p0)) = (&sim.fluid, volume0) {
+            let p = liquid_volume(sim).unwrap();
             if p0 > 0.0 {
-                self.phi_drift = self.phi_drift.max((p - p0).abs() / p0);
+                self.volume_drift = self.volume_drift.max((p - p0).abs() / p0);
             }
             self.max_speed = self.max_speed.max(f.max_speed());
             self.max_liquid_speed = self.max_liquid_speed.max(f.max_liquid_speed());
@@ -89,9 +88,9 @@ pub fn run_checked(
     mut each: impl FnMut(&Simulation),
 ) -> (Simulation, Stats, Result<(), Stop>) {
     let mut sim = Simulation::new(loaded.scene.clone());
-    let phi0 = phi_sum(&sim);
+    let volume0 = liquid_volume(&sim);
     let mut stats = Stats::default();
-    stats.observe(&sim, phi0);
+    stats.observe(&sim, volume0);
     let end = loaded.scene.end_time;
     let mut result = Ok(());
     while sim.t < end - 1e-12 {
@@ -100,7 +99,7 @@ pub fn run_checked(
             result = Err(e);
             break;
         }
-        stats.observe(&sim, phi0);
+        stats.observe(&sim, volume0);
         stats.max_dt = stats.max_dt.max(sim.t - t0);
         each(&sim);
     }

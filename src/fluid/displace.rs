@@ -1,0 +1,236 @@
+//! The liquid beside the solids (docs/method.md, "The liquid beside the solids").
+//!
+//! Where disks cut cells, the VOF conserves the liquid volume fraction of the whole cell,
+//! ψ = φ (1 − α), with φ the liquid fraction of the cell's fluid part. Two things can leave
+//! a cell holding more liquid than its fluid part (ψ > 1 − α) or less than none (ψ < 0):
+//! the rasterized α moving on with the disks (a disk entering a full cell displaces its
+//! liquid), and a sweep through a face more open than its donor cell. `settle` moves such
+//! an excess (or deficit) to the nearest cells that have room (or liquid): the face
+//! neighbours first, in proportion to what each can take, then the ring beyond them, and so
+//! on outward until it is placed: no liquid is
+//! created or destroyed (Σψ changes by round-off only), and φ = ψ / (1 − α) ∈ [0, 1]
+//! follows without clipping. This is the flux redistribution of cut-cell methods (Chern &
+//! Colella 1987), applied to the volume the moving solids push aside.
+
+use super::grid::Grid;
+
+/// A cell is out of bounds when its liquid leaves [0, 1 − α] by more than this (fraction
+/// of h²). Below it the excess is round-off: chasing it would search ever wider rings of
+/// cells that are full to round-off themselves.
+const SLACK: f64 = 1e-13;
+
+/// How far a cell is out of bounds: > 0 overfull (the excess), < 0 a deficit, 0 in bounds.
+#[inline]
+fn excess(liquid: f64, open: f64) -> f64 {
+    if liquid > open + SLACK {
+        liquid - open
+    } else if liquid < -SLACK {
+        liquid
+    } else {
+        0.0
+    }
+}
+
+/// The work lists of `settle`, kept between steps (no allocation once warm).
+#[derive(Clone, Default)]
+pub struct Displacement {
+    offenders: Vec<usize>,
+    /// The cells whose liquid `place` changed.
+    touched: Vec<usize>,
+    /// The cells near the solids in the last `follow`.
+    region: Vec<usize>,
+    ring: Vec<usize>,
+    next_ring: Vec<usize>,
+    /// `visited[c] == search`: cell c is already in the current search.
+    visited: Vec<u32>,
+    search: u32,
+    /// Liquid (fraction of h²) that found no room anywhere since the start (0 unless the
+    /// solids and the liquid together overfill the box).
+    pub unsettled: f64,
+}
+
+impl Displacement {
+    pub fn new(g: &Grid) -> Self {
+        let mut d = Displacement {
+            visited: vec![0; g.cells()],
+            ..Default::default()
+        };
+        d.reserve(g.cells() / 16);
+        d
+    }
+
+    /// Room for `cells` cells near the solids in every work list (so the step does not
+    /// allocate as they grow).
+    pub fn reserve(&mut self, cells: usize) {
+        for list in [
+            &mut self.offenders,
+            &mut self.touched,
+            &mut self.region,
+            &mut self.ring,
+            &mut self.next_ring,
+        ] {
+            list.reserve(cells.saturating_sub(list.len()));
+        }
+    }
+
+    /// Brings every cell's liquid ψ within its fluid part 1 − α (module comment) and sets
+    /// φ = ψ / (1 − α) in the cells it changed, in those the last `follow` did and in
+    /// `near`, the cells the solids cover or just left (a covered cell keeps its φ, which only the interface reconstruction of
+    /// its neighbours reads). Every cell is looked at: a cut cell's overfill may have been
+    /// carried on by the sweeps to any cell within two faces of it.
+    pub fn settle(
+        &mut self,
+        g: &Grid,
+        liquid: &mut [f64],
+        solid: &[f64],
+        phi: &mut [f64],
+        near: [&[usize]; 2],
+    ) {
+        self.offenders.clear();
+        for (c, (&l, &a)) in liquid.iter().zip(solid).enumerate() {
+            if excess(l, 1.0 - a) != 0.0 {
+                self.offenders.push(c);
+            }
+        }
+        for k in 0..self.offenders.len() {
+            let c = self.offenders[k];
+            let e = excess(liquid[c], 1.0 - solid[c]);
+            if e != 0.0 {
+                liquid[c] -= e;
+                self.touched.push(c);
+                self.place(g, c, e, liquid, solid);
+            }
+        }
+        // φ = ψ / (1 − α) (= ψ where no solid is: there the sweeps keep them equal)
+        for list in [near[0], near[1], &self.region, &self.touched] {
+            for &c in list {
+                let open = 1.0 - solid[c];
+                if open > 0.0 {
+                    phi[c] = liquid[c] / open;
+                }
+            }
+        }
+        self.touched.clear(); // (`follow` may have added to it before)
+    }
+
+    /// After a VOF step and the solids' move: every cell near them keeps the composition
+    /// the sweeps left, φ = ψ / (1 − α)* with (1 − α)* its fluid part as the sweeps carried
+    /// it (`open`), in its new fluid part: ψ ← φ (1 − α). Where the disks' rims lie wholly
+    /// in liquid (or gas) this only moves the volume the rasterization and the sweeps
+    /// disagree on between fluid parts of the same fluid, conserving ψ; where a rim crosses
+    /// the free surface, the liquid it creates or removes is given back to (taken from) the
+    /// rim's mixed cells, in proportion to φ (1 − φ)(1 − α). `open` is reset to 1 − α.
+    pub fn follow(
+        &mut self,
+        g: &Grid,
+        liquid: &mut [f64],
+        solid: &[f64],
+        open: &mut [f64],
+    ) {
+        self.region.clear();
+        let mut created = 0.0;
+        for c in 0..g.cells() {
+            let (a, carried) = (solid[c], open[c]);
+            if a == 0.0 && carried == 1.0 {
+                continue; // no solid near before or now
+            }
+            self.region.push(c);
+            open[c] = 1.0 - a;
+            if carried > 0.0 {
+                let f = (liquid[c] / carried).clamp(0.0, 1.0);
+                let l = f * (1.0 - a);
+                created += l - liquid[c];
+                liquid[c] = l;
+            } // a cell covered all along keeps its ψ (≈ 0): `settle` moves any of it out
+        }
+        if created.abs() <= SLACK {
+            return;
+        }
+        let weight = |c: usize, liquid: &[f64]| {
+            let o = 1.0 - solid[c];
+            if o > 0.0 {
+                let f = (liquid[c] / o).clamp(0.0, 1.0);
+                f * (1.0 - f) * o
+            } else {
+                0.0
+            }
+        };
+        let total: f64 = self.region.iter().map(|&c| weight(c, liquid)).sum();
+        if total > 0.0 {
+            for k in 0..self.region.len() {
+                let c = self.region[k];
+                liquid[c] -= created * weight(c, liquid) / total;
+            }
+            // round-off aside, `settle` takes any cell this pushed out of bounds
+        } else if let Some(&c) = self.region.first() {
+            self.place(g, c, -created, liquid, solid);
+        }
+    }
+
+    /// No `follow` before the next `settle` (the solids changed between steps).
+    pub fn forget_region(&mut self) {
+        self.region.clear();
+    }
+
+    /// Places the excess `e` (> 0: liquid to add; < 0: liquid to take) taken out of cell
+    /// `from` in the rings of cells around it, nearest first.
+    fn place(&mut self, g: &Grid, from: usize, e: f64, liquid: &mut [f64], solid: &[f64]) {
+        self.search = self.search.wrapping_add(1);
+        if self.search == 0 {
+            self.visited.fill(0);
+            self.search = 1;
+        }
+        let search = self.search;
+        // What a cell can take: its room for an excess, its liquid for a deficit.
+        let capacity = |liquid: &[f64], c: usize| {
+            if e > 0.0 {
+                (1.0 - solid[c] - liquid[c]).max(0.0)
+            } else {
+                liquid[c].max(0.0)
+            }
+        };
+        let mut rest = e.abs();
+        self.visited[from] = search;
+        self.ring.clear();
+        self.ring.push(from);
+        while rest > SLACK && !self.ring.is_empty() {
+            self.next_ring.clear();
+            for &c in &self.ring {
+                let (i, j) = (c % g.nx, c / g.nx);
+                for (inside, nb) in [
+                    (i > 0, c.wrapping_sub(1)),
+                    (i + 1 < g.nx, c + 1),
+                    (j > 0, c.wrapping_sub(g.nx)),
+                    (j + 1 < g.ny, c + g.nx),
+                ] {
+                    if inside && self.visited[nb] != search {
+                        self.visited[nb] = search;
+                        self.next_ring.push(nb);
+                    }
+                }
+            }
+            let total: f64 = self.next_ring.iter().map(|&c| capacity(liquid, c)).sum();
+            // The whole ring takes its share in proportion to what each cell can take, or
+            // fills up and the rest goes on to the next ring.
+            let fraction = if total > rest { rest / total } else { 1.0 };
+            for &c in &self.next_ring {
+                let take = fraction * capacity(liquid, c);
+                if take > 0.0 {
+                    liquid[c] += e.signum() * take;
+                    self.touched.push(c);
+                }
+            }
+            rest -= fraction * total;
+            if fraction < 1.0 {
+                rest = 0.0;
+            }
+            std::mem::swap(&mut self.ring, &mut self.next_ring);
+        }
+        // What is left is round-off, or (unsettled) a grid with no room anywhere: it stays
+        // where it was.
+        liquid[from] += e.signum() * rest;
+        if rest > SLACK {
+            self.unsettled += rest;
+        }
+    }
+}
