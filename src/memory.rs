@@ -11,6 +11,9 @@ use crate::scene::Scene;
 pub const BYTES_PER_CELL: f64 = 365.0;
 /// More per cell with a viscous phase (μ, and the two viscous increments).
 pub const VISCOUS_BYTES_PER_CELL: f64 = 24.0;
+/// More per cell with particles: the u- and v-faces' solid fractions, the cells' liquid and
+/// carried fluid part, the settling's marks (fluid/displace.rs): 8 + 8 + 8 + 8 + 4 bytes.
+pub const SOLID_BYTES_PER_CELL: f64 = 36.0;
 /// The program, its threads' stacks and arenas, rapier and the recording's chunk buffers,
 /// whatever the grid [bytes] (the same measurement: 140 MB of address space).
 pub const BASE_BYTES: f64 = 150.0e6;
@@ -22,7 +25,11 @@ pub fn estimate(scene: &Scene) -> f64 {
     let fluid = scene.fluid.as_ref().map_or(0.0, |f| {
         let cells = f.cells[0] as f64 * f.cells[1] as f64;
         let viscous = f.liquid.viscosity > 0.0 || f.gas.viscosity > 0.0;
-        cells * (BYTES_PER_CELL + if viscous { VISCOUS_BYTES_PER_CELL } else { 0.0 })
+        let solids = !scene.particles.is_empty();
+        cells
+            * (BYTES_PER_CELL
+                + if viscous { VISCOUS_BYTES_PER_CELL } else { 0.0 }
+                + if solids { SOLID_BYTES_PER_CELL } else { 0.0 })
     });
     BASE_BYTES + fluid + scene.particles.len() as f64 * BYTES_PER_PARTICLE
 }

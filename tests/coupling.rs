@@ -99,33 +99,58 @@ fn neutrally_buoyant_disk_stays_put() {
     assert!(drift < 1e-6, "drift {drift} m"); // 1e-5 of the diameter
 }
 
+/// The centre height of a floating disk (R = 0.05 m, density ratio `s`) in a 1 m wide box
+/// filled to `level`: the submerged segment holds s π R², and raises the surface by it.
+fn archimedes_centre(s: f64, level: f64) -> f64 {
+    let r: f64 = 0.05;
+    let segment = |depth: f64| {
+        // area below the surface of a disk whose centre is `depth` below it
+        let wet = (r + depth).clamp(0.0, 2.0 * r);
+        r * r * ((r - wet) / r).acos() - (r - wet) * (2.0 * r * wet - wet * wet).sqrt()
+    };
+    let target = s * std::f64::consts::PI * r * r;
+    let (mut lo, mut hi) = (-r, r);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if segment(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    level + target - 0.5 * (lo + hi)
+}
+
 #[test]
-fn light_disk_floats_at_its_archimedes_draft() {
-    // σ/ρ = 0.5: half submerged, the centre on the free surface (references §3). A viscous
-    // liquid damps the heave so the equilibrium can be read off.
-    let level = 0.5;
-    let text = scene(64, level, 500.0, [0.5, 0.56], 3.0, "");
-    let loaded = common::load_text(&text, &["fluid.liquid.viscosity=5.0"]);
-    let (_sim, frames) = common::run(&loaded);
-    // The disk displaces liquid: the free surface rises by the submerged area / width.
-    let submerged = 0.5 * std::f64::consts::PI * 0.05 * 0.05;
-    let surface = level + submerged / 1.0;
-    let late: Vec<f64> = frames
-        .iter()
-        .filter(|f| f.t >= 2.0)
-        .map(|f| f.particles[0].y)
-        .collect();
-    let mean = late.iter().sum::<f64>() / late.len() as f64;
-    let swing = late.iter().fold(0.0f64, |m, y| m.max((y - mean).abs()));
-    let h = 1.0 / 64.0;
-    eprintln!(
-        "floating disk: centre {mean:.5} m, surface {surface:.5} m, residual heave ±{swing:.2e} m"
-    );
-    assert!(
-        (mean - surface).abs() < h,
-        "centre {mean} vs expected {surface} (±1 cell = {h})"
-    );
-    assert!(swing < 0.5 * h, "still heaving ±{swing} m");
+fn light_disks_float_at_their_archimedes_draft() {
+    // σ/ρ = 0.25, 0.5, 0.75 (references §3), released 1 cm above their equilibrium. A
+    // viscous liquid damps the heave so the equilibrium can be read off.
+    let (level, h) = (0.5, 1.0 / 64.0);
+    for s in [0.25, 0.5, 0.75] {
+        let expected = archimedes_centre(s, level);
+        let text = scene(64, level, 1000.0 * s, [0.5, expected + 0.01], 3.0, "");
+        let loaded = common::load_text(&text, &["fluid.liquid.viscosity=5.0"]);
+        let (_sim, frames) = common::run(&loaded);
+        let late: Vec<f64> = frames
+            .iter()
+            .filter(|f| f.t >= 2.0)
+            .map(|f| f.particles[0].y)
+            .collect();
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        let swing = late.iter().fold(0.0f64, |m, y| m.max((y - mean).abs()));
+        eprintln!(
+            "floating disk σ/ρ = {s}: centre {mean:.5} m, Archimedes {expected:.5} m: {:+.3} cells, residual heave ±{:.3} cells",
+            (mean - expected) / h,
+            swing / h
+        );
+        // measured −0.25 cells for all three (docs/validation.md): within ½ cell
+        assert!(
+            (mean - expected).abs() < 0.5 * h,
+            "σ/ρ = {s}: centre {mean} vs {expected} (±½ cell = {})",
+            0.5 * h
+        );
+        assert!(swing < 0.5 * h, "σ/ρ = {s}: still heaving ±{swing} m");
+    }
 }
 
 #[test]

@@ -120,14 +120,14 @@ impl Fluid {
             rho_mix: vec![0.0; grid.cells()],
             solid: vec![0.0; grid.cells()],
             solid_mass: vec![0.0; grid.cells()],
-            solid_u: vec![0.0; grid.u_faces()],
-            solid_v: vec![0.0; grid.v_faces()],
+            solid_u: Vec::new(),
+            solid_v: Vec::new(),
             liquid: Vec::new(),
             carried_open: Vec::new(),
             transported: false,
             covered: Vec::new(),
             vacated: Vec::new(),
-            displacement: displace::Displacement::new(&grid),
+            displacement: displace::Displacement::default(),
             has_solids: false,
             accel_x: vec![0.0; grid.u_faces()],
             accel_y: vec![0.0; grid.v_faces()],
@@ -230,8 +230,13 @@ impl Fluid {
     pub fn solids_mut(&mut self) -> SolidsMut<'_> {
         if !self.has_solids {
             self.has_solids = true;
+            // the arrays only solids need, allocated when the first one appears
+            let g = self.grid;
+            self.solid_u = vec![0.0; g.u_faces()];
+            self.solid_v = vec![0.0; g.v_faces()];
             self.liquid = self.phi.clone(); // no solid yet: ψ = φ
-            self.carried_open = vec![1.0; self.grid.cells()];
+            self.carried_open = vec![1.0; g.cells()];
+            self.displacement = displace::Displacement::new(&g);
         }
         SolidsMut {
             cell: &mut self.solid,

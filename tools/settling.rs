@@ -1,0 +1,241 @@
+//! A disk settling in a liquid-filled channel with no-slip walls, four diameters wide, at
+//! 8, 16 and 32 cells per diameter: the terminal velocity and its observed order of
+//! convergence, started on the axis and slightly off it (the lateral oscillation of the
+//! off-axis start); and two disks settling one behind the other (drafting, kissing and
+//! tumbling), drawn with their trajectories.
+//!
+//!   cargo run --release -p sieveflow-tools --bin settling [-- --out docs/settling.png]
+//!
+//! The tables it prints are kept in docs/validation.md ("A disk settling in a channel").
+//! Everything per unit depth; the liquid is water (ρ = 1000 kg/m³, μ = 1e-3 Pa s).
+
+use clap::Parser;
+use plotters::prelude::*;
+use sieveflow::case;
+use sieveflow::output::{FrameSink, View};
+use sieveflow::sim::Simulation;
+use sieveflow::summary::Frame;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// Disk diameter [m], the channel four of them wide and sixteen tall.
+const D: f64 = 0.005;
+const WIDTH: f64 = 4.0 * D;
+const HEIGHT: f64 = 16.0 * D;
+/// Disk density [kg/m³]: a terminal Reynolds number of a few hundred in water.
+const SIGMA: f64 = 1050.0;
+const NU: f64 = 1e-6;
+
+#[derive(Parser)]
+struct Cli {
+    /// Where to draw the trajectories (off-axis start and the two disks).
+    #[arg(long, default_value = "docs/settling.png")]
+    out: PathBuf,
+    /// Cells per diameter of the runs (the finest also draws the two disks).
+    #[arg(long, value_delimiter = ',', default_value = "8,16,32")]
+    resolutions: Vec<usize>,
+}
+
+fn case_text(n: usize, disks: &[[f64; 2]], end: f64) -> String {
+    let mut s = format!(
+        r#"
+title = "settling disk, {n} cells per diameter"
+[domain]
+size = [{WIDTH}, {HEIGHT}]
+gravity = [0.0, -9.81]
+[time]
+end = {end}
+output_interval = 0.01
+[fluid]
+cells = [{nx}, {ny}]
+walls = "no-slip"
+liquid = {{ density = 1000.0, viscosity = 1.0e-3 }}
+gas = {{ density = 1.0, viscosity = 1.8e-5 }}
+[[fluid.liquid_boxes]]
+min = [0.0, 0.0]
+max = [{WIDTH}, {HEIGHT}]
+[moving]
+diameter = {D}
+density = {SIGMA}
+"#,
+        nx = 4 * n,
+        ny = 16 * n,
+    );
+    for c in disks {
+        s += &format!("[[particles]]\nkind = \"moving\"\ncenter = [{}, {}]\n", c[0], c[1]);
+    }
+    s
+}
+
+/// Each disk's (t, x, y, vy) at every output frame.
+#[derive(Default)]
+struct Track(Vec<Vec<(f64, f64, f64, f64)>>);
+
+impl FrameSink for Track {
+    fn frame(&mut self, _view: &View, f: &Frame) {
+        self.0.resize(f.particles.len().max(self.0.len()), Vec::new());
+        for (k, p) in f.particles.iter().enumerate() {
+            self.0[k].push((f.t, p.x, p.y, p.vy));
+        }
+    }
+}
+
+fn run(n: usize, disks: &[[f64; 2]], end: f64) -> (Track, f64, u64) {
+    let loaded = case::load_str("settling.toml", &case_text(n, disks, end), &[])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = Simulation::new(loaded.scene);
+    let mut track = Track::default();
+    let started = Instant::now();
+    if let Err(e) = sim.run(&mut track, &AtomicBool::new(false)) {
+        panic!("{n} cells per diameter: {e:?}");
+    }
+    (track, started.elapsed().as_secs_f64(), sim.steps)
+}
+
+/// The terminal velocity: the mean settling speed while the disk crosses the middle
+/// third of the channel (released 2 D below the top, it is at its plateau there).
+fn terminal_velocity(track: &[(f64, f64, f64, f64)]) -> f64 {
+    let window: Vec<f64> = track
+        .iter()
+        .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
+        .map(|p| -p.3)
+        .collect();
+    window.iter().sum::<f64>() / window.len().max(1) as f64
+}
+
+/// Largest lateral excursion from the axis, and the period of the lateral oscillation
+/// (twice the mean time between crossings of its own mean), in the middle third.
+fn lateral(track: &[(f64, f64, f64, f64)]) -> (f64, Option<f64>) {
+    let mid: Vec<_> = track
+        .iter()
+        .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
+        .collect();
+    let amplitude = mid.iter().map(|p| (p.1 - WIDTH / 2.0).abs()).fold(0.0, f64::max);
+    let mean = mid.iter().map(|p| p.1).sum::<f64>() / mid.len().max(1) as f64;
+    let crossings: Vec<f64> = mid
+        .windows(2)
+        .filter(|w| (w[0].1 - mean) * (w[1].1 - mean) < 0.0)
+        .map(|w| w[1].0)
+        .collect();
+    let period = (crossings.len() >= 2).then(|| {
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+    });
+    (amplitude, period)
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let end = 1.6; // the disks reach the floor at about 1.4 s
+    let top = HEIGHT - 2.0 * D;
+    let off = WIDTH / 2.0 + 0.1 * D;
+    println!("A disk (d = {D} m, σ = {SIGMA} kg/m³) settling in water between no-slip walls {WIDTH} m apart");
+    println!();
+    println!("| cells per diameter | grid | steps | wall [s] | terminal velocity, on the axis [m/s] | Re = U d/ν | off the axis (x₀ = axis + 0.1 d): terminal velocity [m/s] | largest lateral excursion [d] | period [s] |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut terminal = Vec::new();
+    let mut finest_off = None;
+    for &n in &cli.resolutions {
+        let (on, wall_on, steps) = run(n, &[[WIDTH / 2.0, top]], end);
+        let (offt, wall_off, _) = run(n, &[[off, top]], end);
+        let u = terminal_velocity(&on.0[0]);
+        let u_off = terminal_velocity(&offt.0[0]);
+        let (amp, period) = lateral(&offt.0[0]);
+        println!(
+            "| {n} | {}×{} | {steps} | {:.1} | {u:.5} | {:.0} | {u_off:.5} | {:.3} | {} |",
+            4 * n,
+            16 * n,
+            wall_on + wall_off,
+            u * D / NU,
+            amp / D,
+            period.map_or("–".into(), |p| format!("{p:.3}"))
+        );
+        terminal.push((n, u));
+        finest_off = Some((n, offt));
+    }
+    if terminal.len() == 3 {
+        let (a, b, c) = (terminal[0].1, terminal[1].1, terminal[2].1);
+        let order = ((a - b) / (b - c)).abs().log2();
+        let extrapolated = c + (c - b) / (2f64.powf(order) - 1.0);
+        println!();
+        println!(
+            "observed order of the terminal velocity: {order:.2}; Richardson extrapolation {extrapolated:.5} m/s; finest grid off it by {:.2} %",
+            100.0 * (c - extrapolated).abs() / extrapolated
+        );
+    }
+    // Two disks one behind the other at the finest grid: drafting, kissing, tumbling.
+    let n = *cli.resolutions.last().unwrap();
+    let pair = [[WIDTH / 2.0 - 0.01 * D, top], [WIDTH / 2.0, top - 2.0 * D]];
+    let (two, wall, _) = run(n, &pair, end);
+    let closest = two.0[0]
+        .iter()
+        .zip(&two.0[1])
+        .map(|(a, b)| (((a.1 - b.1).powi(2) + (a.2 - b.2).powi(2)).sqrt() - D, a.0))
+        .fold((f64::INFINITY, 0.0), |m, x| if x.0 < m.0 { x } else { m });
+    println!();
+    println!(
+        "two disks at {n} cells per diameter ({wall:.1} s): closest gap {:.3} d at t = {:.2} s",
+        closest.0 / D,
+        closest.1
+    );
+    draw(&cli.out, finest_off.map(|(n, t)| (n, t.0)), n, &two.0).expect("drawing");
+    println!("drew {}", cli.out.display());
+}
+
+type Tracks<'a> = &'a [Vec<(f64, f64, f64, f64)>];
+
+fn draw(
+    path: &PathBuf,
+    off: Option<(usize, Vec<Vec<(f64, f64, f64, f64)>>)>,
+    n: usize,
+    two: Tracks,
+) -> Result<(), Box<dyn std::error::Error>> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+        .map_err(|_| "the embedded font did not load")?;
+    let root = BitMapBackend::new(path, (700, 1200)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(350);
+    let panels: [(&str, Tracks); 2] = [
+        ("one disk, 0.1 d off the axis", off.as_ref().map_or(&[][..], |o| &o.1[..])),
+        ("two disks (kissing, tumbling)", two),
+    ];
+    for (area, (title, tracks)) in [left, right].iter().zip(panels) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{title}, {n} cells/d"), ("sans-serif", 14))
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..WIDTH / D, 0.0..HEIGHT / D)?;
+        chart
+            .configure_mesh()
+            .x_desc("x / d")
+            .y_desc("y / d")
+            .draw()?;
+        for (k, track) in tracks.iter().enumerate() {
+            let colour = if k == 0 { RED } else { BLUE };
+            chart.draw_series(LineSeries::new(
+                track.iter().map(|p| (p.1 / D, p.2 / D)),
+                colour.stroke_width(2),
+            ))?;
+            // the disk every 0.25 s, to scale
+            chart.draw_series(
+                track
+                    .iter()
+                    .step_by(25)
+                    .map(|p| Circle::new((p.1 / D, p.2 / D), 0, colour)),
+            )?;
+            let every = track.iter().step_by(25).map(|p| (p.1 / D, p.2 / D));
+            for c in every {
+                let outline: Vec<(f64, f64)> = (0..=32)
+                    .map(|a| {
+                        let t = a as f64 / 32.0 * std::f64::consts::TAU;
+                        (c.0 + 0.5 * t.cos(), c.1 + 0.5 * t.sin())
+                    })
+                    .collect();
+                chart.draw_series(std::iter::once(PathElement::new(outline, colour.mix(0.5))))?;
+            }
+        }
+    }
+    root.present()?;
+    Ok(())
+}
