@@ -12,20 +12,14 @@
 use clap::Parser;
 use plotters::prelude::*;
 use sieveflow::case;
-use sieveflow::output::{FrameSink, View};
 use sieveflow::sim::Simulation;
-use sieveflow::summary::Frame;
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Disk diameter [m], the channel four of them wide and sixteen tall.
 const D: f64 = 0.005;
 const WIDTH: f64 = 4.0 * D;
 const HEIGHT: f64 = 16.0 * D;
-/// Disk density [kg/m³]: a terminal Reynolds number of a few hundred in water.
-const SIGMA: f64 = 1050.0;
-const NU: f64 = 1e-6;
 
 #[derive(Parser)]
 struct Cli {
@@ -35,9 +29,18 @@ struct Cli {
     /// Cells per diameter of the runs (the finest also draws the two disks).
     #[arg(long, value_delimiter = ',', default_value = "8,16,32")]
     resolutions: Vec<usize>,
+    /// Disk density [kg/m³]: 1050 gives a terminal Reynolds number of about 250 in water.
+    #[arg(long, default_value_t = 1050.0)]
+    density: f64,
+    /// The liquid's viscosity [Pa s] (water: 1e-3).
+    #[arg(long, default_value_t = 1.0e-3)]
+    viscosity: f64,
+    /// Skip the two disks (and the picture).
+    #[arg(long)]
+    no_pair: bool,
 }
 
-fn case_text(n: usize, disks: &[[f64; 2]], end: f64) -> String {
+fn case_text(cli: &Cli, n: usize, disks: &[[f64; 2]], end: f64) -> String {
     let mut s = format!(
         r#"
 title = "settling disk, {n} cells per diameter"
@@ -46,21 +49,23 @@ size = [{WIDTH}, {HEIGHT}]
 gravity = [0.0, -9.81]
 [time]
 end = {end}
-output_interval = 0.01
+output_interval = 0.1
 [fluid]
 cells = [{nx}, {ny}]
 walls = "no-slip"
-liquid = {{ density = 1000.0, viscosity = 1.0e-3 }}
-gas = {{ density = 1.0, viscosity = 1.8e-5 }}
+liquid = {{ density = 1000.0, viscosity = {mu} }}
+gas = {{ density = 1.0 }}
 [[fluid.liquid_boxes]]
 min = [0.0, 0.0]
 max = [{WIDTH}, {HEIGHT}]
 [moving]
 diameter = {D}
-density = {SIGMA}
+density = {sigma}
 "#,
         nx = 4 * n,
         ny = 16 * n,
+        mu = cli.viscosity,
+        sigma = cli.density,
     );
     for c in disks {
         s += &format!("[[particles]]\nkind = \"moving\"\ncenter = [{}, {}]\n", c[0], c[1]);
@@ -68,27 +73,33 @@ density = {SIGMA}
     s
 }
 
-/// Each disk's (t, x, y, vy) at every output frame.
+/// Each disk's (t, x, y, vy) every 0.01 s.
 #[derive(Default)]
 struct Track(Vec<Vec<(f64, f64, f64, f64)>>);
 
-impl FrameSink for Track {
-    fn frame(&mut self, _view: &View, f: &Frame) {
-        self.0.resize(f.particles.len().max(self.0.len()), Vec::new());
-        for (k, p) in f.particles.iter().enumerate() {
-            self.0[k].push((f.t, p.x, p.y, p.vy));
-        }
-    }
-}
-
-fn run(n: usize, disks: &[[f64; 2]], end: f64) -> (Track, f64, u64) {
-    let loaded = case::load_str("settling.toml", &case_text(n, disks, end), &[])
+/// Runs until every disk is within 1.5 d of the floor (or `cap` seconds).
+fn run(cli: &Cli, n: usize, disks: &[[f64; 2]], cap: f64) -> (Track, f64, u64) {
+    let loaded = case::load_str("settling.toml", &case_text(cli, n, disks, cap), &[])
         .unwrap_or_else(|e| panic!("{e}"));
     let mut sim = Simulation::new(loaded.scene);
-    let mut track = Track::default();
+    let mut track = Track(vec![Vec::new(); disks.len()]);
     let started = Instant::now();
-    if let Err(e) = sim.run(&mut track, &AtomicBool::new(false)) {
-        panic!("{n} cells per diameter: {e:?}");
+    let mut next = 0.0;
+    while sim.t < cap {
+        if let Err(e) = sim.step() {
+            panic!("{n} cells per diameter: {e:?}");
+        }
+        let bodies = sim.bodies.as_ref().unwrap();
+        if sim.t >= next {
+            for (k, t) in track.0.iter_mut().enumerate() {
+                let s = bodies.state(k);
+                t.push((sim.t, s.x, s.y, s.vy));
+            }
+            next += 0.01;
+        }
+        if (0..disks.len()).all(|k| bodies.state(k).y < 1.5 * D) {
+            break;
+        }
     }
     (track, started.elapsed().as_secs_f64(), sim.steps)
 }
@@ -126,18 +137,19 @@ fn lateral(track: &[(f64, f64, f64, f64)]) -> (f64, Option<f64>) {
 
 fn main() {
     let cli = Cli::parse();
-    let end = 1.6; // the disks reach the floor at about 1.4 s
+    let nu = cli.viscosity / 1000.0;
+    let end = 20.0; // a cap: the runs stop when the disks reach the floor
     let top = HEIGHT - 2.0 * D;
     let off = WIDTH / 2.0 + 0.1 * D;
-    println!("A disk (d = {D} m, σ = {SIGMA} kg/m³) settling in water between no-slip walls {WIDTH} m apart");
+    println!("A disk (d = {D} m, σ = {} kg/m³) settling in liquid (ρ = 1000 kg/m³, μ = {} Pa s) between no-slip walls {WIDTH} m apart", cli.density, cli.viscosity);
     println!();
     println!("| cells per diameter | grid | steps | wall [s] | terminal velocity, on the axis [m/s] | Re = U d/ν | off the axis (x₀ = axis + 0.1 d): terminal velocity [m/s] | largest lateral excursion [d] | period [s] |");
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut terminal = Vec::new();
     let mut finest_off = None;
     for &n in &cli.resolutions {
-        let (on, wall_on, steps) = run(n, &[[WIDTH / 2.0, top]], end);
-        let (offt, wall_off, _) = run(n, &[[off, top]], end);
+        let (on, wall_on, steps) = run(&cli, n, &[[WIDTH / 2.0, top]], end);
+        let (offt, wall_off, _) = run(&cli, n, &[[off, top]], end);
         let u = terminal_velocity(&on.0[0]);
         let u_off = terminal_velocity(&offt.0[0]);
         let (amp, period) = lateral(&offt.0[0]);
@@ -146,7 +158,7 @@ fn main() {
             4 * n,
             16 * n,
             wall_on + wall_off,
-            u * D / NU,
+            u * D / nu,
             amp / D,
             period.map_or("–".into(), |p| format!("{p:.3}"))
         );
@@ -163,10 +175,13 @@ fn main() {
             100.0 * (c - extrapolated).abs() / extrapolated
         );
     }
+    if cli.no_pair {
+        return;
+    }
     // Two disks one behind the other at the finest grid: drafting, kissing, tumbling.
     let n = *cli.resolutions.last().unwrap();
     let pair = [[WIDTH / 2.0 - 0.01 * D, top], [WIDTH / 2.0, top - 2.0 * D]];
-    let (two, wall, _) = run(n, &pair, end);
+    let (two, wall, _) = run(&cli, n, &pair, end);
     let closest = two.0[0]
         .iter()
         .zip(&two.0[1])
