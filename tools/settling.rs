@@ -73,9 +73,12 @@ density = {sigma}
     s
 }
 
-/// Each disk's (t, x, y, vy) every 0.01 s.
+/// One disk's (t, x, y, vy) every 0.01 s.
+type Path = Vec<(f64, f64, f64, f64)>;
+
+/// Every disk's path.
 #[derive(Default)]
-struct Track(Vec<Vec<(f64, f64, f64, f64)>>);
+struct Track(Vec<Path>);
 
 /// Runs until every disk is within 1.5 d of the floor (or `cap` seconds).
 fn run(cli: &Cli, n: usize, disks: &[[f64; 2]], cap: f64) -> (Track, f64, u64) {
@@ -106,7 +109,7 @@ fn run(cli: &Cli, n: usize, disks: &[[f64; 2]], cap: f64) -> (Track, f64, u64) {
 
 /// The terminal velocity: the mean settling speed while the disk crosses the middle
 /// third of the channel (released 2 D below the top, it is at its plateau there).
-fn terminal_velocity(track: &[(f64, f64, f64, f64)]) -> f64 {
+fn terminal_velocity(track: &Path) -> f64 {
     let window: Vec<f64> = track
         .iter()
         .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
@@ -117,7 +120,7 @@ fn terminal_velocity(track: &[(f64, f64, f64, f64)]) -> f64 {
 
 /// Largest lateral excursion from the axis, and the period of the lateral oscillation
 /// (twice the mean time between crossings of its own mean), in the middle third.
-fn lateral(track: &[(f64, f64, f64, f64)]) -> (f64, Option<f64>) {
+fn lateral(track: &Path) -> (f64, Option<f64>) {
     let mid: Vec<_> = track
         .iter()
         .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
@@ -163,7 +166,7 @@ fn main() {
             period.map_or("–".into(), |p| format!("{p:.3}"))
         );
         terminal.push((n, u));
-        finest_off = Some((n, offt));
+        finest_off = Some(offt);
     }
     if terminal.len() == 3 {
         let (a, b, c) = (terminal[0].1, terminal[1].1, terminal[2].1);
@@ -193,25 +196,24 @@ fn main() {
         closest.0 / D,
         closest.1
     );
-    draw(&cli.out, finest_off.map(|(n, t)| (n, t.0)), n, &two.0).expect("drawing");
+    let off = finest_off.map(|t| t.0).unwrap_or_default();
+    draw(&cli.out, &off, n, &two.0).expect("drawing");
     println!("drew {}", cli.out.display());
 }
 
-type Tracks<'a> = &'a [Vec<(f64, f64, f64, f64)>];
-
 fn draw(
-    path: &PathBuf,
-    off: Option<(usize, Vec<Vec<(f64, f64, f64, f64)>>)>,
+    path: &std::path::Path,
+    off: &[Path],
     n: usize,
-    two: Tracks,
+    two: &[Path],
 ) -> Result<(), Box<dyn std::error::Error>> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
         .map_err(|_| "the embedded font did not load")?;
     let root = BitMapBackend::new(path, (700, 1200)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(350);
-    let panels: [(&str, Tracks); 2] = [
-        ("one disk, 0.1 d off the axis", off.as_ref().map_or(&[][..], |o| &o.1[..])),
+    let panels: [(&str, &[Path]); 2] = [
+        ("one disk, 0.1 d off the axis", off),
         ("two disks (kissing, tumbling)", two),
     ];
     for (area, (title, tracks)) in [left, right].iter().zip(panels) {
@@ -233,12 +235,6 @@ fn draw(
                 colour.stroke_width(2),
             ))?;
             // the disk every 0.25 s, to scale
-            chart.draw_series(
-                track
-                    .iter()
-                    .step_by(25)
-                    .map(|p| Circle::new((p.1 / D, p.2 / D), 0, colour)),
-            )?;
             let every = track.iter().step_by(25).map(|p| (p.1 / D, p.2 / D));
             for c in every {
                 let outline: Vec<(f64, f64)> = (0..=32)
