@@ -113,7 +113,10 @@ fn add_and_remove(model: &str) {
     step_to(&mut sim, 0.2);
     let (trapping, t_trapping) = (3, sim.t);
     let drift = (liquid_volume(&sim) - before).abs() / before;
-    assert!(drift < 1e-10, "{model}: liquid volume drifted by {drift:e} in 0.1 s");
+    assert!(
+        drift < 1e-10,
+        "{model}: liquid volume drifted by {drift:e} in 0.1 s"
+    );
     let before = liquid_volume(&sim);
     assert!(sim.remove_particle(trapping));
     let grown = liquid_volume(&sim) - before;

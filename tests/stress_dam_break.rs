@@ -161,7 +161,11 @@ fn dam_break_liquid_speed(n: usize) {
         "{n}²: largest liquid speed {:.2} m/s",
         st.max_liquid_speed
     );
-    assert!(st.volume_drift < 1e-10, "{n}²: liquid volume drift {:e}", st.volume_drift);
+    assert!(
+        st.volume_drift < 1e-10,
+        "{n}²: liquid volume drift {:e}",
+        st.volume_drift
+    );
 }
 
 #[test]

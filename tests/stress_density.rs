@@ -68,7 +68,11 @@ fn density_ratios_1000_and_10000_with_heavy_and_light_disks() {
                 st.wall_overlap
             );
             r.unwrap_or_else(|e| panic!("ratio {ratio}, sigma {sigma}: {e:?}"));
-            assert!(st.volume_drift < 1e-10, "liquid volume drift {}", st.volume_drift);
+            assert!(
+                st.volume_drift < 1e-10,
+                "liquid volume drift {}",
+                st.volume_drift
+            );
             assert!(
                 lo > -1e-12 && hi < 1.0 + 1e-12,
                 "phi out of [0, 1]: [{lo}, {hi}]"

@@ -68,7 +68,10 @@ density = {sigma}
         sigma = cli.density,
     );
     for c in disks {
-        s += &format!("[[particles]]\nkind = \"moving\"\ncenter = [{}, {}]\n", c[0], c[1]);
+        s += &format!(
+            "[[particles]]\nkind = \"moving\"\ncenter = [{}, {}]\n",
+            c[0], c[1]
+        );
     }
     s
 }
@@ -125,7 +128,10 @@ fn lateral(track: &Path) -> (f64, Option<f64>) {
         .iter()
         .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
         .collect();
-    let amplitude = mid.iter().map(|p| (p.1 - WIDTH / 2.0).abs()).fold(0.0, f64::max);
+    let amplitude = mid
+        .iter()
+        .map(|p| (p.1 - WIDTH / 2.0).abs())
+        .fold(0.0, f64::max);
     let mean = mid.iter().map(|p| p.1).sum::<f64>() / mid.len().max(1) as f64;
     let crossings: Vec<f64> = mid
         .windows(2)

@@ -4,13 +4,14 @@
 //! ψ = φ (1 − α), with φ the liquid fraction of the cell's fluid part. Two things can leave
 //! a cell holding more liquid than its fluid part (ψ > 1 − α) or less than none (ψ < 0):
 //! the rasterized α moving on with the disks (a disk entering a full cell displaces its
-//! liquid), and a sweep through a face more open than its donor cell. `settle` moves such
-//! an excess (or deficit) to the nearest cells that have room (or liquid): the face
-//! neighbours first, in proportion to what each can take, then the ring beyond them, and so
-//! on outward until it is placed: no liquid is
-//! created or destroyed (Σψ changes by round-off only), and φ = ψ / (1 − α) ∈ [0, 1]
-//! follows without clipping. This is the flux redistribution of cut-cell methods (Chern &
-//! Colella 1987), applied to the volume the moving solids push aside.
+//! liquid), and a sweep through a face more open than its donor cell. `follow` first keeps
+//! each cell's composition as its fluid part changes; `settle` then moves any excess (or
+//! deficit) to the nearest cells that have room (or liquid): the face neighbours first, in
+//! proportion to what each can take, then the ring beyond them, and so on outward until it
+//! is placed. No liquid is created or destroyed (Σψ changes by round-off only), and
+//! φ = ψ / (1 − α) ∈ [0, 1] follows without clipping. This is the flux redistribution of
+//! cut-cell methods (Chern & Colella 1987), applied to the volume the moving solids push
+//! aside.
 
 use super::grid::Grid;
 
@@ -44,9 +45,6 @@ pub struct Displacement {
     /// `visited[c] == search`: cell c is already in the current search.
     visited: Vec<u32>,
     search: u32,
-    /// Liquid (fraction of h²) that found no room anywhere since the start (0 unless the
-    /// solids and the liquid together overfill the box).
-    pub unsettled: f64,
 }
 
 impl Displacement {
@@ -75,9 +73,9 @@ impl Displacement {
 
     /// Brings every cell's liquid ψ within its fluid part 1 − α (module comment) and sets
     /// φ = ψ / (1 − α) in the cells it changed, in those the last `follow` did and in
-    /// `near`, the cells the solids cover or just left (a covered cell keeps its φ, which only the interface reconstruction of
-    /// its neighbours reads). Every cell is looked at: a cut cell's overfill may have been
-    /// carried on by the sweeps to any cell within two faces of it.
+    /// `near`, the cells the solids cover or just left (a covered cell keeps its φ, which
+    /// only the interface reconstruction of its neighbours reads). Every cell is looked at:
+    /// the sweeps may carry a cut cell's overfill on to any cell within two faces of it.
     pub fn settle(
         &mut self,
         g: &Grid,
@@ -120,13 +118,7 @@ impl Displacement {
     /// disagree on between fluid parts of the same fluid, conserving ψ; where a rim crosses
     /// the free surface, the liquid it creates or removes is given back to (taken from) the
     /// rim's mixed cells, in proportion to φ (1 − φ)(1 − α). `open` is reset to 1 − α.
-    pub fn follow(
-        &mut self,
-        g: &Grid,
-        liquid: &mut [f64],
-        solid: &[f64],
-        open: &mut [f64],
-    ) {
+    pub fn follow(&mut self, g: &Grid, liquid: &mut [f64], solid: &[f64], open: &mut [f64]) {
         self.region.clear();
         let mut created = 0.0;
         for c in 0..g.cells() {
@@ -226,11 +218,8 @@ impl Displacement {
             }
             std::mem::swap(&mut self.ring, &mut self.next_ring);
         }
-        // What is left is round-off, or (unsettled) a grid with no room anywhere: it stays
-        // where it was.
+        // What is left is round-off (or, in a box the solids and the liquid overfill, what
+        // found no room anywhere): it stays where it was.
         liquid[from] += e.signum() * rest;
-        if rest > SLACK {
-            self.unsettled += rest;
-        }
     }
 }

@@ -297,12 +297,6 @@ impl Fluid {
         self.liquid[c] += share * self.phi[c];
     }
 
-    /// Liquid the last settling could not place within bounds (fraction of h²; 0 unless
-    /// the work limit of displace.rs was reached).
-    pub fn unsettled_liquid(&self) -> f64 {
-        self.displacement.unsettled
-    }
-
     /// Cell mixture density used by the projection [kg/m³].
     pub fn mixture_density(&self) -> &[f64] {
         if self.has_solids {

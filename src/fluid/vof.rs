@@ -223,7 +223,9 @@ impl Vof {
             self.boundary_fluxes(g, phi, vel, k, b, along_x);
         }
         // With solids, only a face's fluid part 1 − α_f carries liquid.
-        let face_solid = solids.as_ref().map(|s| if along_x { s.u_face } else { s.v_face });
+        let face_solid = solids
+            .as_ref()
+            .map(|s| if along_x { s.u_face } else { s.v_face });
         let open = |f: usize, flux: f64| match face_solid {
             Some(a) => (1.0 - a[f]) * flux,
             None => flux,
