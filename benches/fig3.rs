@@ -16,6 +16,8 @@ fn fig3(c: &mut Criterion) {
         out: Some(dir.join("fig3.mcap")),
         sets: vec!["time.end=0.35".into()],
         quiet: true,
+        // one thread, as docs/performance.md's table of targets was measured
+        threads: Some(1),
         ..RunOptions::default()
     };
     let mut group = c.benchmark_group("case");

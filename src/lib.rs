@@ -4,6 +4,7 @@
 
 // In layers, each importing only those above it in this list (tests/layers.rs; rustfmt.toml
 // keeps the order):
+pub mod par; // row-parallel loops and fixed-order sums on the run's thread pool
 pub mod scene; // the resolved scene: plain types, every default applied
 pub mod fluid; // Eqs. 1–3 on the grid
 pub mod particles; // the particle store, free motion, Eq. 7

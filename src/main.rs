@@ -42,6 +42,10 @@ struct Cli {
         default_missing_value = sieveflow::record::DEFAULT_LIVE_ADDR
     )]
     live: Option<String>,
+    /// Threads for this run's fluid and coupling step [default: one per core]; 1 runs the
+    /// serial path. The results are the same bit for bit for any number.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
+    threads: Option<u64>,
 }
 
 fn main() -> ExitCode {
@@ -65,6 +69,7 @@ fn main() -> ExitCode {
         sets: cli.sets,
         quiet: cli.quiet,
         live: cli.live,
+        threads: cli.threads.map(|n| n as usize),
     };
     let case = match run::load(&opts) {
         Ok(c) => c,

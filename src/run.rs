@@ -23,6 +23,9 @@ pub struct RunOptions {
     /// `--live`: also serve the recording's channels over Foxglove's WebSocket protocol at
     /// this `host:port` (cargo feature `live`).
     pub live: Option<String>,
+    /// `--threads N`: the run's thread pool (`None`: one thread per core; 1: the serial
+    /// path). The summary records how many it had.
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug)]
@@ -80,7 +83,8 @@ impl FrameSink for Progress {
     }
 }
 
-struct Sinks<'a>(Vec<&'a mut dyn FrameSink>);
+/// Send: the run, and so its sinks, go to a thread of the run's pool.
+struct Sinks<'a>(Vec<&'a mut (dyn FrameSink + Send)>);
 
 impl FrameSink for Sinks<'_> {
     fn frame(&mut self, view: &View, frame: &Frame) {
@@ -124,8 +128,10 @@ pub fn execute(
     if let Some(url) = recorder.live_url() {
         eprintln!("live: {url} (Foxglove: Open connection, Foxglove WebSocket)");
     }
+    let pool = crate::par::pool(opts.threads.unwrap_or(0)).map_err(RunError::Output)?;
+    let threads = pool.current_num_threads();
     let started = Instant::now();
-    let mut sim = Simulation::new(case.scene.clone());
+    let mut sim = pool.install(|| Simulation::new(case.scene.clone()));
     let mut collector = Collector { frames: Vec::new() };
     let mut progress = opts.progress.then(|| {
         let bar = indicatif::ProgressBar::new((case.scene.end_time * 1e6) as u64);
@@ -136,11 +142,11 @@ pub fn execute(
         Progress { bar, started }
     });
     let result = {
-        let mut sinks: Vec<&mut dyn FrameSink> = vec![&mut recorder, &mut collector];
+        let mut sinks: Vec<&mut (dyn FrameSink + Send)> = vec![&mut recorder, &mut collector];
         if let Some(p) = progress.as_mut() {
             sinks.push(p);
         }
-        sim.run(&mut Sinks(sinks), interrupt)
+        pool.install(|| sim.run(&mut Sinks(sinks), interrupt))
     };
     if let Some(p) = progress {
         p.bar.finish_and_clear();
@@ -161,6 +167,7 @@ pub fn execute(
         end_time: sim.t,
         steps: sim.steps,
         wall_seconds: started.elapsed().as_secs_f64(),
+        threads,
         particles: sim.particle_info(),
         retention: sim.retention(),
         particles_left: sim.particles_left(),

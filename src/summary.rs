@@ -95,6 +95,8 @@ pub struct Summary {
     pub end_time: f64,
     pub steps: u64,
     pub wall_seconds: f64,
+    /// The threads of the run's pool (`--threads`); the results do not depend on it.
+    pub threads: usize,
     /// Every particle that was ever in the run, by id.
     pub particles: Vec<ParticleInfo>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -1,7 +1,9 @@
 //! No allocation inside the time step after the first: a counting global
 //! allocator, the scenes run a few steps to warm up, then the allocations of N further
 //! `Simulation::step` calls are counted. Allocations are counted per thread, on the test's
-//! own thread only (the harness and the other tests running beside it are left out).
+//! own thread only (the harness and the other tests running beside it are left out), and
+//! on several threads on the workers of the run's thread pool too (src/par.rs: rayon's own
+//! bookkeeping included).
 //!
 //! `SIEVEFLOW_ALLOC_TRACE=1 cargo test --release --test alloc -- --nocapture --ignored`
 //! prints a backtrace (sieveflow and rapier frames) of the first allocations of each scene.
@@ -11,7 +13,7 @@ mod common;
 use sieveflow::sim::Simulation;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 struct Counting;
@@ -28,9 +30,23 @@ thread_local! {
     /// Allocations and bytes counted on this thread.
     static COUNT: Cell<u64> = const { Cell::new(0) };
     static BYTES: Cell<u64> = const { Cell::new(0) };
+    /// A worker of a pool built by [`count_on`]: counted while `WORKERS_ON`.
+    static WORKER: Cell<bool> = const { Cell::new(false) };
 }
 
+/// Counting on the pool workers of [`count_on`], into the two totals below.
+static WORKERS_ON: AtomicBool = AtomicBool::new(false);
+static WORKER_COUNT: AtomicU64 = AtomicU64::new(0);
+static WORKER_BYTES: AtomicU64 = AtomicU64::new(0);
+/// One counting at a time (the worker totals are shared).
+static COUNTING: Mutex<()> = Mutex::new(());
+
 fn note(size: usize) {
+    if WORKERS_ON.load(Ordering::Relaxed) && WORKER.try_with(Cell::get).unwrap_or(false) {
+        WORKER_COUNT.fetch_add(1, Ordering::Relaxed);
+        WORKER_BYTES.fetch_add(size as u64, Ordering::Relaxed);
+        return;
+    }
     let on = ON.try_with(Cell::get).unwrap_or(false);
     let inside = INSIDE.try_with(Cell::get).unwrap_or(true);
     if !on || inside {
@@ -100,6 +116,7 @@ static GLOBAL: Counting = Counting;
 
 /// (allocations, bytes) during `n` steps after `warm` steps of warm-up.
 fn count(name: &str, sets: &[&str], warm: usize, n: usize) -> (u64, u64) {
+    let _one = COUNTING.lock().unwrap_or_else(|e| e.into_inner());
     let loaded = common::load(name, sets);
     let mut sim = Simulation::new(loaded.scene.clone());
     for _ in 0..warm {
@@ -125,6 +142,39 @@ fn count(name: &str, sets: &[&str], warm: usize, n: usize) -> (u64, u64) {
     for (size, t) in TRACES.lock().unwrap().iter() {
         eprintln!("  {size} bytes at\n{t}\n");
     }
+    (c, b)
+}
+
+/// (allocations, bytes) on every thread of a pool of `threads` during `n` steps after `warm`
+/// steps of warm-up, stepping inside the pool as a run does (src/run.rs).
+fn count_on(threads: usize, name: &str, sets: &[&str], warm: usize, n: usize) -> (u64, u64) {
+    let _one = COUNTING.lock().unwrap_or_else(|e| e.into_inner());
+    let loaded = common::load(name, sets);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| WORKER.with(|w| w.set(true)))
+        .build()
+        .unwrap();
+    let (c, b) = pool.install(|| {
+        let mut sim = Simulation::new(loaded.scene.clone());
+        for _ in 0..warm {
+            sim.step().expect("warm-up step");
+        }
+        WORKER_COUNT.store(0, Ordering::Relaxed);
+        WORKER_BYTES.store(0, Ordering::Relaxed);
+        WORKERS_ON.store(true, Ordering::Relaxed);
+        for _ in 0..n {
+            sim.step().expect("step");
+        }
+        WORKERS_ON.store(false, Ordering::Relaxed);
+        (
+            WORKER_COUNT.load(Ordering::Relaxed),
+            WORKER_BYTES.load(Ordering::Relaxed),
+        )
+    });
+    eprintln!(
+        "{name} {sets:?} on {threads} threads: {c} allocations ({b} bytes) in {n} steps after {warm}"
+    );
     (c, b)
 }
 
@@ -155,14 +205,53 @@ fn assert_none(scenes: &[(&str, &[&str])]) {
     assert!(failed.is_empty(), "{failed:#?}");
 }
 
+/// Scenes large enough that the step's loops are split over the threads (src/par.rs).
+const SPLIT: &[(&str, &[&str])] = &[
+    ("dambreak", &["fluid.cells=[128,128]"]),
+    (
+        "dambreak",
+        &["fluid.cells=[128,128]", "fluid.liquid.viscosity=1e-3"],
+    ),
+    ("fig3", &["contact.model=\"dem\""]),
+    ("flume", &["fluid.cells=[256,128]"]),
+];
+
+#[test]
+fn no_allocation_inside_the_time_step_on_one_two_and_three_threads() {
+    let mut failed = Vec::new();
+    for threads in 1..=3 {
+        for (name, sets) in SPLIT {
+            let (c, b) = count_on(threads, name, sets, 5, 20);
+            if c > 0 {
+                failed.push(format!(
+                    "{name} {sets:?} on {threads} threads: {c} allocations ({b} bytes) in 20 steps"
+                ));
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
 #[test]
 fn the_counter_counts() {
+    let _one = COUNTING.lock().unwrap_or_else(|e| e.into_inner());
     COUNT.with(|c| c.set(0));
     ON.with(|c| c.set(true));
     let v: Vec<u64> = std::hint::black_box(vec![1, 2, 3]);
     ON.with(|c| c.set(false));
     assert_eq!(v.len(), 3);
     assert!(COUNT.with(Cell::get) >= 1);
+    // and on a pool's workers, as count_on counts them
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .start_handler(|_| WORKER.with(|w| w.set(true)))
+        .build()
+        .unwrap();
+    WORKER_COUNT.store(0, Ordering::Relaxed);
+    WORKERS_ON.store(true, Ordering::Relaxed);
+    pool.broadcast(|_| std::hint::black_box(vec![1u8; 8]).len());
+    WORKERS_ON.store(false, Ordering::Relaxed);
+    assert!(WORKER_COUNT.load(Ordering::Relaxed) >= 2);
 }
 
 #[test]

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// Top-level modules, lowest first: each may import only those before it.
 const LAYERS: &[&str] = &[
+    "par",
     "scene",
     "fluid",
     "particles",

@@ -481,6 +481,7 @@ fn study_skips() {
                 quiet: true,
                 progress: false,
                 live: None,
+                threads: Some(1),
             };
             let c = sieveflow::run::load(&opts).expect("case");
             let flag = std::sync::atomic::AtomicBool::new(false);

@@ -36,8 +36,9 @@ pub struct Contact {
     pub tangential_force: f64,
 }
 
-/// A contact model. It keeps only its own contact state; the disks are the store's.
-pub trait Engine {
+/// A contact model. It keeps only its own contact state; the disks are the store's. Send:
+/// a run steps on a thread of its own pool (src/par.rs).
+pub trait Engine: Send {
     /// Advances every disk of `particles` by `dt`: free motion under `gravity` and the
     /// store's fluid forces, plus the contacts.
     fn advance(&mut self, particles: &mut Particles, gravity: [f64; 2], dt: f64);

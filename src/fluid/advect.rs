@@ -31,6 +31,7 @@
 use super::boundary::{Boundary, SideKind};
 use super::grid::Grid;
 use super::vof::Vof;
+use crate::par::{self, Band};
 use crate::scene::Side;
 
 /// minmod limiter ψ(r) = max(0, min(1, r)), the most dissipative second-order TVD limiter.
@@ -157,15 +158,43 @@ impl Momentum {
         let pure = (rho_gas + band, rho_liquid - band);
         // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume
         // (both from the advecting velocity uⁿ, before either sweep changes u, v).
-        for ((m, &vel), &fl) in self.mass_x.iter_mut().zip(u.iter()).zip(&vof.flux_x) {
-            *m = rho_liquid * fl + rho_gas * (vel * k - fl);
-        }
-        for ((m, &vel), &fl) in self.mass_y.iter_mut().zip(v.iter()).zip(&vof.flux_y) {
-            *m = rho_liquid * fl + rho_gas * (vel * k - fl);
-        }
-        for (r, &f) in self.rho_mid.iter_mut().zip(&vof.phi_mid) {
-            *r = rho_gas + (rho_liquid - rho_gas) * f;
-        }
+        let (nx, ny) = (g.nx, g.ny);
+        let out = (
+            Band::new(&mut self.mass_x, 0, nx + 1),
+            Band::new(&mut self.mass_y, 0, nx),
+            Band::new(&mut self.rho_mid, 0, nx),
+        );
+        let (uu, vv) = (&*u, &*v);
+        // rows of u-faces, v-faces (the last band also the top row) and cells
+        par::for_rows(0..ny, 3 * nx, out, |rows, (mut mx, mut my, mut rm)| {
+            let last = rows.end == ny;
+            let faces = rows.start * (nx + 1)..rows.end * (nx + 1);
+            for ((m, &vel), &fl) in mx
+                .slice_mut(faces.clone())
+                .iter_mut()
+                .zip(&uu[faces.clone()])
+                .zip(&vof.flux_x[faces])
+            {
+                *m = rho_liquid * fl + rho_gas * (vel * k - fl);
+            }
+            let faces = rows.start * nx..(rows.end + last as usize) * nx;
+            for ((m, &vel), &fl) in my
+                .slice_mut(faces.clone())
+                .iter_mut()
+                .zip(&vv[faces.clone()])
+                .zip(&vof.flux_y[faces])
+            {
+                *m = rho_liquid * fl + rho_gas * (vel * k - fl);
+            }
+            let cells = rows.start * nx..rows.end * nx;
+            for (r, &f) in rm
+                .slice_mut(cells.clone())
+                .iter_mut()
+                .zip(&vof.phi_mid[cells])
+            {
+                *r = rho_gas + (rho_liquid - rho_gas) * f;
+            }
+        });
         let rho_mid = std::mem::take(&mut self.rho_mid);
         // The tangential momentum carried through each side's faces: none on a wall (no
         // mass crosses), zero tangential velocity at an inflow, the value inside at an
@@ -196,95 +225,114 @@ impl Momentum {
     ) {
         let (nx, ny) = (g.nx, g.ny);
         let stride = nx + 1;
+        let mass_x = &self.mass_x;
         // u control volumes (interior faces i = 1..nx-1, spanning cells i-1 and i):
         // fluxes at cell centres, each computed once and shared by its two neighbours.
-        for j in 0..ny {
-            // row slices: u-faces 0..=nx and cells 0..nx of row j (no per-access indexing)
-            let faces = j * (nx + 1)..(j + 1) * (nx + 1);
-            let (u_row, m_row) = (&u[faces.clone()], &self.mass_x[faces]);
-            let rho_row = &rho_b[j * nx..(j + 1) * nx];
-            // density of the u-control volume of face a (its two cells; one at a wall)
-            let cv = |a: usize| 0.5 * (rho_row[a.saturating_sub(1)] + rho_row[a.min(nx - 1)]);
-            let cells = j * nx..(j + 1) * nx;
-            let flux = &mut self.flux_a[cells.clone()];
-            let mass = &mut self.mass_a[cells];
-            for c in 0..nx {
-                let m = 0.5 * (m_row[c] + m_row[c + 1]);
-                let w = [
-                    u_row[c.saturating_sub(1)],
-                    u_row[c],
-                    u_row[c + 1],
-                    u_row[(c + 2).min(nx)],
-                ];
-                let val = upwind_value(m, w, [cv(c), cv(c + 1)], pure);
-                flux[c] = m * val;
-                mass[c] = m;
+        let out = (
+            Band::new(&mut self.flux_a, 0, nx),
+            Band::new(&mut self.mass_a, 0, nx),
+        );
+        let uu = &*u;
+        par::for_rows(0..ny, nx, out, |rows, (mut flux_a, mut mass_a)| {
+            for j in rows {
+                // row slices: u-faces 0..=nx and cells 0..nx of row j (no per-access indexing)
+                let faces = j * (nx + 1)..(j + 1) * (nx + 1);
+                let (u_row, m_row) = (&uu[faces.clone()], &mass_x[faces]);
+                let rho_row = &rho_b[j * nx..(j + 1) * nx];
+                // density of the u-control volume of face a (its two cells; one at a wall)
+                let cv = |a: usize| 0.5 * (rho_row[a.saturating_sub(1)] + rho_row[a.min(nx - 1)]);
+                let cells = j * nx..(j + 1) * nx;
+                let flux = flux_a.slice_mut(cells.clone());
+                let mass = mass_a.slice_mut(cells);
+                for c in 0..nx {
+                    let m = 0.5 * (m_row[c] + m_row[c + 1]);
+                    let w = [
+                        u_row[c.saturating_sub(1)],
+                        u_row[c],
+                        u_row[c + 1],
+                        u_row[(c + 2).min(nx)],
+                    ];
+                    let val = upwind_value(m, w, [cv(c), cv(c + 1)], pure);
+                    flux[c] = m * val;
+                    mass[c] = m;
+                }
             }
-        }
-        for j in 0..ny {
-            for i in 1..nx {
-                let (w, e) = (g.c(i - 1, j), g.c(i, j));
-                let f = g.u(i, j);
-                let m_after = 0.5 * (rho_a[w] + rho_a[e]);
-                let out =
-                    (self.flux_a[e] - self.flux_a[w]) - (self.mass_a[e] - self.mass_a[w]) * u[f];
-                u[f] -= out / m_after;
+        });
+        let (flux_a, mass_a) = (&self.flux_a, &self.mass_a);
+        par::for_rows(0..ny, nx, Band::new(u, 0, nx + 1), |rows, mut u| {
+            for j in rows {
+                for i in 1..nx {
+                    let (w, e) = (g.c(i - 1, j), g.c(i, j));
+                    let f = g.u(i, j);
+                    let m_after = 0.5 * (rho_a[w] + rho_a[e]);
+                    let out = (flux_a[e] - flux_a[w]) - (mass_a[e] - mass_a[w]) * u[f];
+                    u[f] -= out / m_after;
+                }
             }
-        }
+        });
         // v control volumes: fluxes at the corners (col, j); zero on the side walls.
-        for j in 1..ny {
-            let v_row = &v[j * nx..(j + 1) * nx];
-            let (m_s, m_n) = (
-                &self.mass_x[(j - 1) * (nx + 1)..j * (nx + 1)],
-                &self.mass_x[j * (nx + 1)..(j + 1) * (nx + 1)],
-            );
-            let (below, above) = (&rho_b[(j - 1) * nx..j * nx], &rho_b[j * nx..(j + 1) * nx]);
-            let corners = j * stride..(j + 1) * stride;
-            let flux = &mut self.flux_b[corners.clone()];
-            let mass = &mut self.mass_b[corners];
-            for col in 1..nx {
-                let m = 0.5 * (m_s[col] + m_n[col]);
-                let w = [
-                    v_row[col.saturating_sub(2)],
-                    v_row[col - 1],
-                    v_row[col],
-                    v_row[(col + 1).min(nx - 1)],
-                ];
-                // densities of the v-control volumes of faces col − 1 and col
-                let r = [
-                    0.5 * (below[col - 1] + above[col - 1]),
-                    0.5 * (below[col] + above[col]),
-                ];
-                let val = upwind_value(m, w, r, pure);
-                flux[col] = m * val;
-                mass[col] = m;
-            }
-            if let Some(kinds) = sides {
-                for (col, side, inside) in [(0, Side::Left, 0), (nx, Side::Right, nx - 1)] {
-                    if kinds[side as usize] == SideKind::Wall {
-                        continue;
-                    }
+        let out = (
+            Band::new(&mut self.flux_b, 0, stride),
+            Band::new(&mut self.mass_b, 0, stride),
+        );
+        let vv = &*v;
+        par::for_rows(1..ny, nx, out, |rows, (mut flux_b, mut mass_b)| {
+            for j in rows {
+                let v_row = &vv[j * nx..(j + 1) * nx];
+                let (m_s, m_n) = (
+                    &mass_x[(j - 1) * (nx + 1)..j * (nx + 1)],
+                    &mass_x[j * (nx + 1)..(j + 1) * (nx + 1)],
+                );
+                let (below, above) = (&rho_b[(j - 1) * nx..j * nx], &rho_b[j * nx..(j + 1) * nx]);
+                let corners = j * stride..(j + 1) * stride;
+                let flux = flux_b.slice_mut(corners.clone());
+                let mass = mass_b.slice_mut(corners);
+                for col in 1..nx {
                     let m = 0.5 * (m_s[col] + m_n[col]);
-                    let val = if entering(side, m, kinds) {
-                        0.0
-                    } else {
-                        v_row[inside]
-                    };
+                    let w = [
+                        v_row[col.saturating_sub(2)],
+                        v_row[col - 1],
+                        v_row[col],
+                        v_row[(col + 1).min(nx - 1)],
+                    ];
+                    // densities of the v-control volumes of faces col − 1 and col
+                    let r = [
+                        0.5 * (below[col - 1] + above[col - 1]),
+                        0.5 * (below[col] + above[col]),
+                    ];
+                    let val = upwind_value(m, w, r, pure);
                     flux[col] = m * val;
                     mass[col] = m;
                 }
+                if let Some(kinds) = sides {
+                    for (col, side, inside) in [(0, Side::Left, 0), (nx, Side::Right, nx - 1)] {
+                        if kinds[side as usize] == SideKind::Wall {
+                            continue;
+                        }
+                        let m = 0.5 * (m_s[col] + m_n[col]);
+                        let val = if entering(side, m, kinds) {
+                            0.0
+                        } else {
+                            v_row[inside]
+                        };
+                        flux[col] = m * val;
+                        mass[col] = m;
+                    }
+                }
             }
-        }
-        for j in 1..ny {
-            for i in 0..nx {
-                let f = g.v(i, j);
-                let m_after = 0.5 * (rho_a[g.c(i, j - 1)] + rho_a[g.c(i, j)]);
-                let (w, e) = (j * stride + i, j * stride + i + 1);
-                let out =
-                    (self.flux_b[e] - self.flux_b[w]) - (self.mass_b[e] - self.mass_b[w]) * v[f];
-                v[f] -= out / m_after;
+        });
+        let (flux_b, mass_b) = (&self.flux_b, &self.mass_b);
+        par::for_rows(1..ny, nx, Band::new(v, 0, nx), |rows, mut v| {
+            for j in rows {
+                for i in 0..nx {
+                    let f = g.v(i, j);
+                    let m_after = 0.5 * (rho_a[g.c(i, j - 1)] + rho_a[g.c(i, j)]);
+                    let (w, e) = (j * stride + i, j * stride + i + 1);
+                    let out = (flux_b[e] - flux_b[w]) - (mass_b[e] - mass_b[w]) * v[f];
+                    v[f] -= out / m_after;
+                }
             }
-        }
+        });
     }
 
     /// The y-sweep: the y-fluxes of the u- and v-control volumes, their masses going from
@@ -321,84 +369,103 @@ impl Momentum {
                 }
             }
         }
+        let mass_y = &self.mass_y;
         // u control volumes: fluxes at the corners (i, row); zero on the floor and lid.
-        for row in 1..ny {
-            let u_row = |b: usize| &u[b * (nx + 1)..(b + 1) * (nx + 1)];
-            let (u_far, u_lo, u_hi, u_next) = (
-                u_row(row.saturating_sub(2)),
-                u_row(row - 1),
-                u_row(row),
-                u_row((row + 1).min(ny - 1)),
-            );
-            let m_row = &self.mass_y[row * nx..(row + 1) * nx];
-            let (lo, hi) = (
-                &rho_b[(row - 1) * nx..row * nx],
-                &rho_b[row * nx..(row + 1) * nx],
-            );
-            let corners = row * stride..(row + 1) * stride;
-            let flux = &mut self.flux_b[corners.clone()];
-            let mass = &mut self.mass_b[corners];
-            for i in 1..nx {
-                let m = 0.5 * (m_row[i - 1] + m_row[i]);
-                // densities of the u-control volumes of face i in rows row − 1 and row
-                let r = [0.5 * (lo[i - 1] + lo[i]), 0.5 * (hi[i - 1] + hi[i])];
-                let val = upwind_value(m, [u_far[i], u_lo[i], u_hi[i], u_next[i]], r, pure);
-                flux[i] = m * val;
-                mass[i] = m;
+        let out = (
+            Band::new(&mut self.flux_b, 0, stride),
+            Band::new(&mut self.mass_b, 0, stride),
+        );
+        let uu = &*u;
+        par::for_rows(1..ny, nx, out, |rows, (mut flux_b, mut mass_b)| {
+            for row in rows {
+                let u_row = |b: usize| &uu[b * (nx + 1)..(b + 1) * (nx + 1)];
+                let (u_far, u_lo, u_hi, u_next) = (
+                    u_row(row.saturating_sub(2)),
+                    u_row(row - 1),
+                    u_row(row),
+                    u_row((row + 1).min(ny - 1)),
+                );
+                let m_row = &mass_y[row * nx..(row + 1) * nx];
+                let (lo, hi) = (
+                    &rho_b[(row - 1) * nx..row * nx],
+                    &rho_b[row * nx..(row + 1) * nx],
+                );
+                let corners = row * stride..(row + 1) * stride;
+                let flux = flux_b.slice_mut(corners.clone());
+                let mass = mass_b.slice_mut(corners);
+                for i in 1..nx {
+                    let m = 0.5 * (m_row[i - 1] + m_row[i]);
+                    // densities of the u-control volumes of face i in rows row − 1 and row
+                    let r = [0.5 * (lo[i - 1] + lo[i]), 0.5 * (hi[i - 1] + hi[i])];
+                    let val = upwind_value(m, [u_far[i], u_lo[i], u_hi[i], u_next[i]], r, pure);
+                    flux[i] = m * val;
+                    mass[i] = m;
+                }
             }
-        }
-        for j in 0..ny {
-            for i in 1..nx {
-                let f = g.u(i, j);
-                let m_after = 0.5 * (rho_a[g.c(i - 1, j)] + rho_a[g.c(i, j)]);
-                let (s, n) = (j * stride + i, (j + 1) * stride + i);
-                let out =
-                    (self.flux_b[n] - self.flux_b[s]) - (self.mass_b[n] - self.mass_b[s]) * u[f];
-                u[f] -= out / m_after;
+        });
+        let (flux_b, mass_b) = (&self.flux_b, &self.mass_b);
+        par::for_rows(0..ny, nx, Band::new(u, 0, nx + 1), |rows, mut u| {
+            for j in rows {
+                for i in 1..nx {
+                    let f = g.u(i, j);
+                    let m_after = 0.5 * (rho_a[g.c(i - 1, j)] + rho_a[g.c(i, j)]);
+                    let (s, n) = (j * stride + i, (j + 1) * stride + i);
+                    let out = (flux_b[n] - flux_b[s]) - (mass_b[n] - mass_b[s]) * u[f];
+                    u[f] -= out / m_after;
+                }
             }
-        }
+        });
         // v control volumes (interior faces j = 1..ny-1, spanning cells j-1 and j):
         // fluxes at cell centres.
-        for c in 0..ny {
-            // row slices: the v-face rows c − 1 … c + 2 (clamped to the walls) and the cell
-            // rows whose means are the densities of v-control volumes c and c + 1
-            let v_row = |b: usize| &v[b * nx..(b + 1) * nx];
-            let (v_far, v_lo, v_hi, v_next) = (
-                v_row(c.saturating_sub(1)),
-                v_row(c),
-                v_row(c + 1),
-                v_row((c + 2).min(ny)),
-            );
-            let (m_lo, m_hi) = (
-                &self.mass_y[c * nx..(c + 1) * nx],
-                &self.mass_y[(c + 1) * nx..(c + 2) * nx],
-            );
-            let rho_row = |b: usize| &rho_b[b * nx..(b + 1) * nx];
-            let (below, centre, above) = (
-                rho_row(c.saturating_sub(1)),
-                rho_row(c),
-                rho_row((c + 1).min(ny - 1)),
-            );
-            let cells = c * nx..(c + 1) * nx;
-            let flux = &mut self.flux_a[cells.clone()];
-            let mass = &mut self.mass_a[cells];
-            for i in 0..nx {
-                let m = 0.5 * (m_lo[i] + m_hi[i]);
-                let r = [0.5 * (below[i] + centre[i]), 0.5 * (centre[i] + above[i])];
-                let val = upwind_value(m, [v_far[i], v_lo[i], v_hi[i], v_next[i]], r, pure);
-                flux[i] = m * val;
-                mass[i] = m;
+        let out = (
+            Band::new(&mut self.flux_a, 0, nx),
+            Band::new(&mut self.mass_a, 0, nx),
+        );
+        let vv = &*v;
+        par::for_rows(0..ny, nx, out, |rows, (mut flux_a, mut mass_a)| {
+            for c in rows {
+                // row slices: the v-face rows c − 1 … c + 2 (clamped to the walls) and the cell
+                // rows whose means are the densities of v-control volumes c and c + 1
+                let v_row = |b: usize| &vv[b * nx..(b + 1) * nx];
+                let (v_far, v_lo, v_hi, v_next) = (
+                    v_row(c.saturating_sub(1)),
+                    v_row(c),
+                    v_row(c + 1),
+                    v_row((c + 2).min(ny)),
+                );
+                let (m_lo, m_hi) = (
+                    &mass_y[c * nx..(c + 1) * nx],
+                    &mass_y[(c + 1) * nx..(c + 2) * nx],
+                );
+                let rho_row = |b: usize| &rho_b[b * nx..(b + 1) * nx];
+                let (below, centre, above) = (
+                    rho_row(c.saturating_sub(1)),
+                    rho_row(c),
+                    rho_row((c + 1).min(ny - 1)),
+                );
+                let cells = c * nx..(c + 1) * nx;
+                let flux = flux_a.slice_mut(cells.clone());
+                let mass = mass_a.slice_mut(cells);
+                for i in 0..nx {
+                    let m = 0.5 * (m_lo[i] + m_hi[i]);
+                    let r = [0.5 * (below[i] + centre[i]), 0.5 * (centre[i] + above[i])];
+                    let val = upwind_value(m, [v_far[i], v_lo[i], v_hi[i], v_next[i]], r, pure);
+                    flux[i] = m * val;
+                    mass[i] = m;
+                }
             }
-        }
-        for j in 1..ny {
-            for i in 0..nx {
-                let f = g.v(i, j);
-                let (s, n) = (g.c(i, j - 1), g.c(i, j));
-                let m_after = 0.5 * (rho_a[s] + rho_a[n]);
-                let out =
-                    (self.flux_a[n] - self.flux_a[s]) - (self.mass_a[n] - self.mass_a[s]) * v[f];
-                v[f] -= out / m_after;
+        });
+        let (flux_a, mass_a) = (&self.flux_a, &self.mass_a);
+        par::for_rows(1..ny, nx, Band::new(v, 0, nx), |rows, mut v| {
+            for j in rows {
+                for i in 0..nx {
+                    let f = g.v(i, j);
+                    let (s, n) = (g.c(i, j - 1), g.c(i, j));
+                    let m_after = 0.5 * (rho_a[s] + rho_a[n]);
+                    let out = (flux_a[n] - flux_a[s]) - (mass_a[n] - mass_a[s]) * v[f];
+                    v[f] -= out / m_after;
+                }
             }
-        }
+        });
     }
 }

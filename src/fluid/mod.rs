@@ -16,6 +16,7 @@ pub mod pressure;
 pub mod viscous;
 pub mod vof;
 
+use crate::par::{self, Band};
 use crate::scene::{FluidParams, Side};
 pub use grid::Grid;
 
@@ -170,9 +171,18 @@ impl Fluid {
 
     fn update_density(&mut self) {
         let (rl, rg) = (self.rho_liquid, self.rho_gas);
-        for (r, &f) in self.rho.iter_mut().zip(&self.phi) {
-            *r = rg + (rl - rg) * f;
-        }
+        let (nx, phi) = (self.grid.nx, &self.phi);
+        par::for_rows(
+            0..self.grid.ny,
+            nx,
+            Band::new(&mut self.rho, 0, nx),
+            |rows, mut rho| {
+                let cells = rows.start * nx..rows.end * nx;
+                for (r, &f) in rho.slice_mut(cells.clone()).iter_mut().zip(&phi[cells]) {
+                    *r = rg + (rl - rg) * f;
+                }
+            },
+        );
     }
 
     /// Liquid volume Σ φ (1 − α) h² [m² per unit depth] (the solids displace liquid).
@@ -221,8 +231,14 @@ impl Fluid {
     /// 2000), and the explicit viscous limit when μ > 0.
     pub fn stable_dt(&self) -> f64 {
         let h = self.grid.h;
-        let umax = self.u.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
-        let vmax = self.v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+        let max_abs = |w: &[f64]| {
+            par::max_chunks(par::chunks(w.len()), par::CHUNK, |k| {
+                w[par::chunk(w.len(), k)]
+                    .iter()
+                    .fold(0.0f64, |a, &x| a.max(x.abs()))
+            })
+        };
+        let (umax, vmax) = (max_abs(&self.u), max_abs(&self.v));
         let c = umax / h + vmax / h;
         let gmag = (self.gravity[0].powi(2) + self.gravity[1].powi(2)).sqrt();
         let rate = 0.5 * (c + (c * c + 4.0 * gmag / h).sqrt());
@@ -286,17 +302,23 @@ impl Fluid {
     }
 
     fn add_gravity(&mut self, dt: f64) {
-        let g = self.grid;
-        for j in 0..g.ny {
-            for i in 1..g.nx {
-                self.u[g.u(i, j)] += dt * self.gravity[0];
+        let (g, gravity) = (self.grid, self.gravity);
+        let out = (
+            Band::new(&mut self.u, 0, g.nx + 1),
+            Band::new(&mut self.v, 0, g.nx),
+        );
+        par::for_rows(0..g.ny, 2 * g.nx, out, |rows, (mut u, mut v)| {
+            for j in rows {
+                for i in 1..g.nx {
+                    u[g.u(i, j)] += dt * gravity[0];
+                }
+                if j > 0 {
+                    for i in 0..g.nx {
+                        v[g.v(i, j)] += dt * gravity[1];
+                    }
+                }
             }
-        }
-        for j in 1..g.ny {
-            for i in 0..g.nx {
-                self.v[g.v(i, j)] += dt * self.gravity[1];
-            }
-        }
+        });
     }
 
     /// Step 4, the projection (Eq. 1) with the mixture density; keeps p, and the face
@@ -314,9 +336,13 @@ impl Fluid {
         let t0 = std::time::Instant::now();
         let g = self.grid;
         if self.has_solids {
-            for c in 0..g.cells() {
-                self.rho_mix[c] = self.solid_mass[c] + (1.0 - self.solid[c]) * self.rho[c];
-            }
+            let (solid_mass, solid, rho) = (&self.solid_mass, &self.solid, &self.rho);
+            let mix = Band::new(&mut self.rho_mix, 0, g.nx);
+            par::for_rows(0..g.ny, g.nx, mix, |rows, mut mix| {
+                for c in rows.start * g.nx..rows.end * g.nx {
+                    mix[c] = solid_mass[c] + (1.0 - solid[c]) * rho[c];
+                }
+            });
         }
         let rho: &[f64] = if self.has_solids {
             &self.rho_mix
@@ -338,17 +364,24 @@ impl Fluid {
         self.pressure.update_hierarchy();
         // h²-scaled: Σ a_f (p_c − p_nb) = −h (net outflow of u*) / Δt
         let (nx, s) = (g.nx, g.h / dt);
-        for j in 0..g.ny {
-            let u = &self.u[j * (nx + 1)..(j + 1) * (nx + 1)];
-            let (vs, vn) = (
-                &self.v[j * nx..(j + 1) * nx],
-                &self.v[(j + 1) * nx..(j + 2) * nx],
-            );
-            let rhs = &mut self.rhs[j * nx..(j + 1) * nx];
-            for (((r, w), &south), &north) in rhs.iter_mut().zip(u.windows(2)).zip(vs).zip(vn) {
-                *r = -s * (w[1] - w[0] + north - south);
-            }
-        }
+        let (uu, vv) = (&self.u, &self.v);
+        par::for_rows(
+            0..g.ny,
+            nx,
+            Band::new(&mut self.rhs, 0, nx),
+            |rows, mut rhs| {
+                for j in rows {
+                    let u = &uu[j * (nx + 1)..(j + 1) * (nx + 1)];
+                    let (vs, vn) = (&vv[j * nx..(j + 1) * nx], &vv[(j + 1) * nx..(j + 2) * nx]);
+                    let rhs = rhs.slice_mut(j * nx..(j + 1) * nx);
+                    for (((r, w), &south), &north) in
+                        rhs.iter_mut().zip(u.windows(2)).zip(vs).zip(vn)
+                    {
+                        *r = -s * (w[1] - w[0] + north - south);
+                    }
+                }
+            },
+        );
         // an open face: the known p_b of the neighbour h/2 away, a_b (p_c − p_b)
         if let Some(b) = &self.boundary {
             let mut n = 0;
@@ -368,29 +401,45 @@ impl Fluid {
         self.pressure.solve(&self.rhs, p);
         // u = u* − Δt a_f ∂p/∂x_i with the solver's own a_f (one ρ_f, exact hydrostatics)
         let inv_h = 1.0 / g.h;
-        for j in 0..g.ny {
-            let row = &p[j * nx..(j + 1) * nx];
-            let faces = j * (nx + 1) + 1..j * (nx + 1) + nx;
-            let (u, acc) = (&mut self.u[faces.clone()], &mut self.accel_x[faces]);
-            let coef = self.pressure.x_face_row(j);
-            for (((u, acc), &a), w) in u.iter_mut().zip(acc).zip(coef).zip(row.windows(2)) {
-                let accel = -a * (w[1] - w[0]) * inv_h;
-                *u += dt * accel;
-                *acc = accel;
-            }
-        }
-        for j in 1..g.ny {
-            let (below, above) = (&p[(j - 1) * nx..j * nx], &p[j * nx..(j + 1) * nx]);
-            let faces = j * nx..(j + 1) * nx;
-            let (v, acc) = (&mut self.v[faces.clone()], &mut self.accel_y[faces]);
-            let coef = self.pressure.y_face_row(j);
-            for ((((v, acc), &a), &s), &n) in v.iter_mut().zip(acc).zip(coef).zip(below).zip(above)
-            {
-                let accel = -a * (n - s) * inv_h;
-                *v += dt * accel;
-                *acc = accel;
-            }
-        }
+        let out = (
+            Band::new(&mut self.u, 0, nx + 1),
+            Band::new(&mut self.accel_x, 0, nx + 1),
+            Band::new(&mut self.v, 0, nx),
+            Band::new(&mut self.accel_y, 0, nx),
+        );
+        let pressure = &self.pressure;
+        par::for_rows(
+            0..g.ny,
+            2 * nx,
+            out,
+            |rows, (mut uu, mut ax, mut vv, mut ay)| {
+                for j in rows {
+                    let row = &p[j * nx..(j + 1) * nx];
+                    let faces = j * (nx + 1) + 1..j * (nx + 1) + nx;
+                    let (u, acc) = (uu.slice_mut(faces.clone()), ax.slice_mut(faces));
+                    let coef = pressure.x_face_row(j);
+                    for (((u, acc), &a), w) in u.iter_mut().zip(acc).zip(coef).zip(row.windows(2)) {
+                        let accel = -a * (w[1] - w[0]) * inv_h;
+                        *u += dt * accel;
+                        *acc = accel;
+                    }
+                    if j == 0 {
+                        continue;
+                    }
+                    let (below, above) = (&p[(j - 1) * nx..j * nx], row);
+                    let faces = j * nx..(j + 1) * nx;
+                    let (v, acc) = (vv.slice_mut(faces.clone()), ay.slice_mut(faces));
+                    let coef = pressure.y_face_row(j);
+                    for ((((v, acc), &a), &s), &n) in
+                        v.iter_mut().zip(acc).zip(coef).zip(below).zip(above)
+                    {
+                        let accel = -a * (n - s) * inv_h;
+                        *v += dt * accel;
+                        *acc = accel;
+                    }
+                }
+            },
+        );
         // open faces: u_b = u*_b − Δt a_b (∂p/∂n) with the one-sided (p_b − p_c)/(h/2)
         if let Some(b) = &self.boundary {
             let mut n = 0;

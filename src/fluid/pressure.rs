@@ -17,6 +17,7 @@
 //! V-cycle runs in f32 (half the bytes for its memory-bound sweeps); CG, its operator and
 //! the velocity correction are f64.
 
+use crate::par::{self, Band, Shared};
 use std::ops::{Add, Mul, Sub};
 
 /// (A x)_c = Σ_f a_f (x_c − x_nb) on the padded layout (stride `s`): `ax[c]` is the east face
@@ -63,13 +64,16 @@ struct Operator {
 impl Operator {
     /// out = A x over the interior cells.
     fn apply(&self, x: &[f64], out: &mut [f64]) {
-        let s = self.nx + 2;
-        for j in 0..self.ny {
-            let row = padded(self.nx, 0, j);
-            for (c, o) in out.iter_mut().enumerate().skip(row).take(self.nx) {
-                *o = stencil(&self.ax, &self.ay, x, c, s);
+        let (nx, s) = (self.nx, self.nx + 2);
+        let out = Band::new(out, s, s);
+        par::for_rows(0..self.ny, nx, out, |rows, mut out| {
+            for j in rows {
+                let row = padded(nx, 0, j);
+                for (o, c) in out.slice_mut(row..row + nx).iter_mut().zip(row..) {
+                    *o = stencil(&self.ax, &self.ay, x, c, s);
+                }
             }
-        }
+        });
     }
 }
 
@@ -111,16 +115,20 @@ impl Level {
     }
 
     fn update_diag(&mut self) {
-        let s = self.stride();
-        for j in 0..self.ny {
-            for i in 0..self.nx {
-                let c = self.at(i, j);
-                let d = self.ax[c - 1] + self.ax[c] + self.ay[c - s] + self.ay[c];
-                // A cell with no open face would be singular on its own; never happens in
-                // a connected box, the guard keeps the smoother finite.
-                self.inv_diag[c] = if d > 0.0 { 1.0 / d } else { 0.0 };
+        let (nx, s) = (self.nx, self.stride());
+        let (ax, ay) = (&self.ax, &self.ay);
+        let inv = Band::new(&mut self.inv_diag, s, s);
+        par::for_rows(0..self.ny, nx, inv, |rows, mut inv| {
+            for j in rows {
+                for i in 0..nx {
+                    let c = padded(nx, i, j);
+                    let d = ax[c - 1] + ax[c] + ay[c - s] + ay[c];
+                    // A cell with no open face would be singular on its own; never happens
+                    // in a connected box, the guard keeps the smoother finite.
+                    inv[c] = if d > 0.0 { 1.0 / d } else { 0.0 };
+                }
             }
-        }
+        });
     }
 
     #[inline(always)]
@@ -128,59 +136,126 @@ impl Level {
         self.b[c] - stencil(&self.ax, &self.ay, &self.x, c, self.stride())
     }
 
-    /// Gauss–Seidel update of the cells of `colour` ((i + j) % 2) in row j.
+    /// The first red-black sweep from x = 0 (the V-cycle's start on every level): the red
+    /// cells' neighbours are all zero, so their update is x = b / Σ a_f; the black update
+    /// reads only red neighbours. No fill of x, and half a sweep's stencils saved.
+    fn sweep_from_zero(&mut self) {
+        self.red_black(0, true);
+    }
+
+    /// One red-black Gauss–Seidel sweep, colour `first` then the other.
+    fn sweep(&mut self, first: usize) {
+        self.red_black(first, false);
+    }
+
+    /// A red-black sweep (colour `first` from zero when `from_zero`) in one pass over
+    /// memory per band of rows: row j of the first colour, then row j − 1 of the second,
+    /// whose four neighbours are all updated by then; the second colour of each band's
+    /// first and last rows (whose neighbours lie in the next band) once every band is
+    /// through. Each colour reads only the other, so this is the same arithmetic as two
+    /// full colour passes, for any bands.
+    fn red_black(&mut self, first: usize, from_zero: bool) {
+        let mut bounds: [std::ops::Range<usize>; MAX_BANDS] = std::array::from_fn(|_| 0..0);
+        let n = par::bands(0..self.ny, self.nx, &mut bounds);
+        let second = 1 - first;
+        let rows = Rows {
+            x: Shared::new(&mut self.x),
+            b: &self.b,
+            ax: &self.ax,
+            ay: &self.ay,
+            inv: &self.inv_diag,
+            nx: self.nx,
+        };
+        // SAFETY (all three loops): a band writes the `first` cells of its own rows and the
+        // `second` cells of its inner rows; it reads `second` cells only next to its
+        // `first` ones (its own rows and the one row either side, which no other band
+        // writes the `second` colour of until the edge rows below) and `first` cells only
+        // of its own rows. The edge rows run after every band is done, each band's own.
+        let band = |r: std::ops::Range<usize>| {
+            for j in r.start..=r.end {
+                if j < r.end {
+                    if from_zero {
+                        unsafe { rows.from_zero(j, first) };
+                    } else {
+                        unsafe { rows.relax(j, first) };
+                    }
+                }
+                if j > r.start + 1 && j < r.end {
+                    unsafe { rows.relax(j - 1, second) };
+                }
+            }
+        };
+        if n == 1 {
+            band(bounds[0].clone());
+        } else {
+            use rayon::prelude::*;
+            bounds[..n].par_iter().for_each(|r| band(r.clone()));
+        }
+        for r in &bounds[..n] {
+            unsafe { rows.relax(r.start, second) };
+            if r.end - 1 > r.start {
+                unsafe { rows.relax(r.end - 1, second) };
+            }
+        }
+    }
+}
+
+/// Most bands of rows a red-black sweep is cut into (threads beyond share them).
+const MAX_BANDS: usize = 64;
+
+/// A level's arrays for the red-black sweeps: x shared between the bands, the rest read.
+struct Rows<'a> {
+    x: Shared<f32>,
+    b: &'a [f32],
+    ax: &'a [f32],
+    ay: &'a [f32],
+    inv: &'a [f32],
+    nx: usize,
+}
+
+// SAFETY: `x` is written only as [`Level::red_black`] describes.
+unsafe impl Sync for Rows<'_> {}
+
+impl Rows<'_> {
+    /// Gauss–Seidel update of the cells of `colour` ((i + j) % 2) in row j:
+    /// x_c ← (b_c + Σ_f a_f x_nb) / Σ_f a_f, the residual form without x_c itself.
+    ///
+    /// # Safety
+    /// No other thread may access these cells, or write their neighbours, meanwhile.
     #[inline(always)]
-    fn relax_row(&mut self, j: usize, colour: usize) {
-        let row = self.at(0, j);
-        let s = self.stride();
+    unsafe fn relax(&self, j: usize, colour: usize) {
+        let (nx, s) = (self.nx, self.nx + 2);
+        let row = padded(nx, 0, j);
+        let x = self.x.ptr();
+        debug_assert!(row + s + nx <= self.x.len() && self.b.len() == self.x.len());
         let mut c = row + (j + colour) % 2;
-        while c < row + self.nx {
-            // x_c ← (b_c + Σ_f a_f x_nb) / Σ_f a_f, the residual form without x_c itself.
-            // SAFETY: c is an interior cell of the padded layout (see `stencil`).
+        while c < row + nx {
+            // SAFETY: c is an interior cell of the padded layout (see `stencil`); the
+            // access pattern is the caller's to guarantee.
             unsafe {
-                let x = &self.x;
                 let sum = *self.b.get_unchecked(c)
-                    + *self.ax.get_unchecked(c - 1) * *x.get_unchecked(c - 1)
-                    + *self.ax.get_unchecked(c) * *x.get_unchecked(c + 1)
-                    + *self.ay.get_unchecked(c - s) * *x.get_unchecked(c - s)
-                    + *self.ay.get_unchecked(c) * *x.get_unchecked(c + s);
-                *self.x.get_unchecked_mut(c) = sum * *self.inv_diag.get_unchecked(c);
+                    + *self.ax.get_unchecked(c - 1) * *x.add(c - 1)
+                    + *self.ax.get_unchecked(c) * *x.add(c + 1)
+                    + *self.ay.get_unchecked(c - s) * *x.add(c - s)
+                    + *self.ay.get_unchecked(c) * *x.add(c + s);
+                *x.add(c) = sum * *self.inv.get_unchecked(c);
             }
             c += 2;
         }
     }
 
-    /// The first red-black sweep from x = 0 (the V-cycle's start on every level): the red
-    /// cells' neighbours are all zero, so their update is x = b / Σ a_f; the black update
-    /// reads only red neighbours. No fill of x, and half a sweep's stencils saved.
-    fn sweep_from_zero(&mut self) {
-        for j in 0..=self.ny {
-            if j < self.ny {
-                let row = self.at(0, j);
-                let mut c = row + j % 2;
-                while c < row + self.nx {
-                    self.x[c] = self.b[c] * self.inv_diag[c];
-                    c += 2;
-                }
-            }
-            if j > 0 {
-                self.relax_row(j - 1, 1);
-            }
-        }
-    }
-
-    /// One red-black Gauss–Seidel sweep, colour `first` then the other, in one pass over
-    /// memory: row j of the first colour, then row j − 1 of the second, whose four
-    /// neighbours are all updated by then. The same arithmetic as two full colour passes.
-    fn sweep(&mut self, first: usize) {
-        let second = 1 - first;
-        for j in 0..=self.ny {
-            if j < self.ny {
-                self.relax_row(j, first);
-            }
-            if j > 0 {
-                self.relax_row(j - 1, second);
-            }
+    /// The update of the cells of `colour` in row j when all their neighbours are zero.
+    ///
+    /// # Safety
+    /// As [`Self::relax`].
+    #[inline(always)]
+    unsafe fn from_zero(&self, j: usize, colour: usize) {
+        let row = padded(self.nx, 0, j);
+        let x = self.x.ptr();
+        let mut c = row + (j + colour) % 2;
+        while c < row + self.nx {
+            unsafe { *x.add(c) = self.b[c] * self.inv[c] };
+            c += 2;
         }
     }
 }
@@ -194,6 +269,8 @@ pub struct Pressure {
     r: Vec<f64>,
     d: Vec<f64>,
     q: Vec<f64>,
+    /// The partial sums of a reduction, one per [`par::CHUNK`] of a padded vector.
+    partials: Vec<f64>,
     /// Relative tolerance on ‖r‖₂/‖b‖₂.
     pub tolerance: f64,
     /// Some boundary face has a fixed pressure (no null space to remove).
@@ -231,6 +308,7 @@ impl Pressure {
             r: vec![0.0; n],
             d: vec![0.0; n],
             q: vec![0.0; n],
+            partials: vec![0.0; par::chunks(n)],
             tolerance,
             dirichlet: false,
             last_iterations: 0,
@@ -242,20 +320,28 @@ impl Pressure {
     /// two cells (walls stay 0). Row slices, so the divisions vectorise.
     pub fn set_coefficients(&mut self, rho: &[f64]) {
         let (nx, ny) = (self.op.nx, self.op.ny);
-        for j in 0..ny {
-            let r = &rho[j * nx..(j + 1) * nx];
-            let a = &mut self.op.ax[padded(nx, 0, j)..padded(nx, nx - 1, j)];
-            for (a, w) in a.iter_mut().zip(r.windows(2)) {
-                *a = 2.0 / (w[0] + w[1]);
+        let s = nx + 2;
+        // row j: its x-faces, and the y-faces north of it (j < ny − 1)
+        let out = (
+            Band::new(&mut self.op.ax, s, s),
+            Band::new(&mut self.op.ay, s, s),
+        );
+        par::for_rows(0..ny, 2 * nx, out, |rows, (mut ax, mut ay)| {
+            for j in rows {
+                let r = &rho[j * nx..(j + 1) * nx];
+                let a = ax.slice_mut(padded(nx, 0, j)..padded(nx, nx - 1, j));
+                for (a, w) in a.iter_mut().zip(r.windows(2)) {
+                    *a = 2.0 / (w[0] + w[1]);
+                }
+                if j + 1 < ny {
+                    let (below, above) = (r, &rho[(j + 1) * nx..(j + 2) * nx]);
+                    let a = ay.slice_mut(padded(nx, 0, j)..padded(nx, 0, j) + nx);
+                    for ((a, &s), &n) in a.iter_mut().zip(below).zip(above) {
+                        *a = 2.0 / (s + n);
+                    }
+                }
             }
-        }
-        for j in 1..ny {
-            let (below, above) = (&rho[(j - 1) * nx..j * nx], &rho[j * nx..(j + 1) * nx]);
-            let a = &mut self.op.ay[padded(nx, 0, j - 1)..padded(nx, 0, j - 1) + nx];
-            for ((a, &s), &n) in a.iter_mut().zip(below).zip(above) {
-                *a = 2.0 / (s + n);
-            }
-        }
+        });
     }
 
     /// Sets the coefficient of the boundary face `k` of side `side` (0 bottom, 1 top,
@@ -317,40 +403,47 @@ impl Pressure {
     /// f32 copy, a coarse face the mean of the two fine faces it covers.
     pub fn update_hierarchy(&mut self) {
         let (op, l0) = (&mut self.op, &mut self.levels[0]);
-        let s = op.nx + 2;
-        op.max_diag = 0.0;
-        for j in 0..op.ny {
-            for i in 0..op.nx {
-                let c = padded(op.nx, i, j);
-                let d = op.ax[c - 1] + op.ax[c] + op.ay[c - s] + op.ay[c];
-                op.max_diag = op.max_diag.max(d);
+        let (nx, s) = (op.nx, op.nx + 2);
+        let (ax, ay) = (&op.ax, &op.ay);
+        op.max_diag = par::max_chunks(op.ny, nx, |j| {
+            (0..nx).fold(0.0f64, |m, i| {
+                let c = padded(nx, i, j);
+                m.max(ax[c - 1] + ax[c] + ay[c - s] + ay[c])
+            })
+        });
+        // the f32 copy, whole padded rows (ghost row 0 with row 0, the last with the last)
+        let out = (Band::new(&mut l0.ax, 0, s), Band::new(&mut l0.ay, 0, s));
+        par::for_rows(0..op.ny + 2, s, out, |rows, (mut fx, mut fy)| {
+            let r = rows.start * s..rows.end * s;
+            for (a, &b) in fx.slice_mut(r.clone()).iter_mut().zip(&ax[r.clone()]) {
+                *a = b as f32;
             }
-        }
-        for (a, &b) in l0.ax.iter_mut().zip(&op.ax) {
-            *a = b as f32;
-        }
-        for (a, &b) in l0.ay.iter_mut().zip(&op.ay) {
-            *a = b as f32;
-        }
+            for (a, &b) in fy.slice_mut(r.clone()).iter_mut().zip(&ay[r]) {
+                *a = b as f32;
+            }
+        });
         l0.update_diag();
         for k in 1..self.levels.len() {
             let (fine, coarse) = self.levels.split_at_mut(k);
             let (f, c) = (&fine[k - 1], &mut coarse[0]);
-            for j in 0..c.ny {
-                for i in 0..c.nx {
-                    let cc = c.at(i, j);
-                    let (f10, f01, f11) = (
-                        f.at(2 * i + 1, 2 * j),
-                        f.at(2 * i, 2 * j + 1),
-                        f.at(2 * i + 1, 2 * j + 1),
-                    );
-                    c.ax[cc] = 0.5 * (f.ax[f10] + f.ax[f11]);
-                    c.ay[cc] = 0.5 * (f.ay[f01] + f.ay[f11]);
+            let (cnx, cs, fs) = (c.nx, c.stride(), f.stride());
+            let out = (Band::new(&mut c.ax, cs, cs), Band::new(&mut c.ay, cs, cs));
+            par::for_rows(0..c.ny, 4 * cnx, out, |rows, (mut cax, mut cay)| {
+                for j in rows {
+                    for i in 0..cnx {
+                        let cc = padded(cnx, i, j);
+                        let (f10, f01, f11) = (
+                            f.at(2 * i + 1, 2 * j),
+                            f.at(2 * i, 2 * j + 1),
+                            f.at(2 * i + 1, 2 * j + 1),
+                        );
+                        cax[cc] = 0.5 * (f.ax[f10] + f.ax[f11]);
+                        cay[cc] = 0.5 * (f.ay[f01] + f.ay[f11]);
+                    }
                 }
-            }
+            });
             // The west and south boundary faces (the east and north ones are the last
             // cells' own, above): the same mean, so a fixed pressure keeps its weight.
-            let (fs, cs) = (f.stride(), c.stride());
             for j in 0..c.ny {
                 let (f0, f1, cc) = (f.at(0, 2 * j), f.at(0, 2 * j + 1), c.at(0, j));
                 c.ax[cc - 1] = 0.5 * (f.ax[f0 - 1] + f.ax[f1 - 1]);
@@ -377,13 +470,20 @@ impl Pressure {
             // the two red cells of a block, (2i, 2j) and (2i + 1, 2j + 1), contribute.
             let (fine, coarse) = self.levels.split_at_mut(k + 1);
             let (f, c) = (&fine[k], &mut coarse[0]);
-            for j in 0..c.ny {
-                for i in 0..c.nx {
-                    let (f00, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j + 1));
-                    let cc = c.at(i, j);
-                    c.b[cc] = f.residual_at(f00) + f.residual_at(f11);
-                }
-            }
+            let (cnx, cs) = (c.nx, c.stride());
+            par::for_rows(
+                0..c.ny,
+                4 * cnx,
+                Band::new(&mut c.b, cs, cs),
+                |rows, mut cb| {
+                    for j in rows {
+                        for i in 0..cnx {
+                            let (f00, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j + 1));
+                            cb[padded(cnx, i, j)] = f.residual_at(f00) + f.residual_at(f11);
+                        }
+                    }
+                },
+            );
         }
         {
             let l = &mut self.levels[nl - 1];
@@ -397,16 +497,22 @@ impl Pressure {
         for k in (0..nl - 1).rev() {
             let (fine, coarse) = self.levels.split_at_mut(k + 1);
             let (f, c) = (&mut fine[k], &coarse[0]);
-            for j in 0..c.ny {
-                for i in 0..c.nx {
-                    let e = c.x[c.at(i, j)];
-                    let (f0, f1) = (f.at(2 * i, 2 * j), f.at(2 * i, 2 * j + 1));
-                    f.x[f0] += e;
-                    f.x[f0 + 1] += e;
-                    f.x[f1] += e;
-                    f.x[f1 + 1] += e;
+            // coarse row j adds to the fine rows 2j and 2j + 1
+            let fs = f.stride();
+            let (fnx, cnx) = (f.nx, c.nx);
+            let fx = Band::new(&mut f.x, fs, 2 * fs);
+            par::for_rows(0..c.ny, 4 * cnx, fx, |rows, mut fx| {
+                for j in rows {
+                    for i in 0..cnx {
+                        let e = c.x[c.at(i, j)];
+                        let (f0, f1) = (padded(fnx, 2 * i, 2 * j), padded(fnx, 2 * i, 2 * j + 1));
+                        fx[f0] += e;
+                        fx[f0 + 1] += e;
+                        fx[f1] += e;
+                        fx[f1 + 1] += e;
+                    }
                 }
-            }
+            });
             for _ in 0..SMOOTH {
                 f.sweep(1);
             }
@@ -418,81 +524,108 @@ impl Pressure {
     /// The residual target is `tolerance × ‖rhs‖₂`. Returns the CG iterations.
     pub fn solve(&mut self, rhs: &[f64], p: &mut [f64]) -> usize {
         let (nx, ny) = (self.op.nx, self.op.ny);
-        let s = nx + 2;
+        let (s, n) = (nx + 2, self.xp.len());
         let mean = if self.dirichlet {
             0.0
         } else {
-            rhs.iter().sum::<f64>() / rhs.len() as f64
+            let m = rhs.len();
+            par::sum_chunks(par::chunks(m), par::CHUNK, &mut self.partials, |k| {
+                rhs[par::chunk(m, k)].iter().sum::<f64>()
+            }) / m as f64
         };
         // Work in the padded layout: ghosts stay zero in every vector.
-        let mut norm_b = 0.0;
-        let mut rr = 0.0;
-        for j in 0..ny {
-            for i in 0..nx {
-                self.xp[padded(nx, i, j)] = p[j * nx + i];
+        par::for_rows(0..ny, nx, Band::new(&mut self.xp, s, s), |rows, mut xp| {
+            for j in rows {
+                let row = padded(nx, 0, j);
+                xp.slice_mut(row..row + nx)
+                    .copy_from_slice(&p[j * nx..(j + 1) * nx]);
             }
+        });
+        {
+            // r = b − A x, its f32 copy for the V-cycle, and b itself in q (for ‖b‖)
+            let (op, xp) = (&self.op, &self.xp);
+            let out = (
+                Band::new(&mut self.r, s, s),
+                Band::new(&mut self.levels[0].b, s, s),
+                Band::new(&mut self.q, s, s),
+            );
+            par::for_rows(0..ny, nx, out, |rows, (mut r, mut r32, mut bq)| {
+                for j in rows {
+                    for i in 0..nx {
+                        let c = padded(nx, i, j);
+                        let b = rhs[j * nx + i] - mean;
+                        let res = b - stencil(&op.ax, &op.ay, xp, c, s);
+                        r[c] = res;
+                        r32[c] = res as f32;
+                        bq[c] = b;
+                    }
+                }
+            });
         }
-        for j in 0..ny {
-            for i in 0..nx {
-                let c = padded(nx, i, j);
-                let b = rhs[j * nx + i] - mean;
-                let r = b - stencil(&self.op.ax, &self.op.ay, &self.xp, c, s);
-                self.r[c] = r;
-                self.levels[0].b[c] = r as f32;
-                norm_b += b * b;
-                rr += r * r;
-            }
-        }
-        let (norm_b, mut rr) = (norm_b.sqrt(), rr.sqrt());
+        let norm_b = dot(&self.q, &self.q, &mut self.partials).sqrt();
+        let mut rr = dot(&self.r, &self.r, &mut self.partials).sqrt();
         // Warm start only when it helps (after an impulsive change, zero can be closer).
         if norm_b < rr {
-            for j in 0..ny {
-                for i in 0..nx {
-                    let c = padded(nx, i, j);
-                    self.xp[c] = 0.0;
-                    self.r[c] = rhs[j * nx + i] - mean;
-                    self.levels[0].b[c] = self.r[c] as f32;
+            let out = (
+                Band::new(&mut self.xp, s, s),
+                Band::new(&mut self.r, s, s),
+                Band::new(&mut self.levels[0].b, s, s),
+            );
+            par::for_rows(0..ny, nx, out, |rows, (mut xp, mut r, mut r32)| {
+                for j in rows {
+                    for i in 0..nx {
+                        let c = padded(nx, i, j);
+                        xp[c] = 0.0;
+                        r[c] = rhs[j * nx + i] - mean;
+                        r32[c] = r[c] as f32;
+                    }
                 }
-            }
+            });
             rr = norm_b;
         }
         // Below ~1e-15 of the operator's scale there is nothing left to resolve.
-        let pmax = self.xp.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1.0);
+        let xp = &self.xp;
+        let pmax = par::max_chunks(par::chunks(n), par::CHUNK, |k| {
+            xp[par::chunk(n, k)]
+                .iter()
+                .fold(0.0f64, |a, &x| a.max(x.abs()))
+        })
+        .max(1.0);
         let target = (self.tolerance * norm_b).max(1e-15 * self.op.max_diag * pmax);
         let mut it = 0;
         if rr > target {
             self.precondition();
-            let mut rz = dot(&self.r, &self.levels[0].x);
-            for (d, &z) in self.d.iter_mut().zip(&self.levels[0].x) {
-                *d = z as f64;
-            }
+            let mut rz = dot(&self.r, &self.levels[0].x, &mut self.partials);
+            set_direction(&mut self.d, &self.levels[0].x, 0.0);
             while it < MAX_ITERATIONS {
                 it += 1;
                 self.op.apply(&self.d, &mut self.q);
-                let dq = dot(&self.d, &self.q);
+                let dq = dot(&self.d, &self.q, &mut self.partials);
                 if dq <= 0.0 {
                     break;
                 }
                 let step = rz / dq;
                 let r32 = &mut self.levels[0].b;
-                rr = update_solution(step, &self.d, &self.q, &mut self.xp, &mut self.r, r32).sqrt();
+                let (x, r) = (&mut self.xp, &mut self.r);
+                rr = update_solution(step, &self.d, &self.q, x, r, r32, &mut self.partials).sqrt();
                 if rr <= target {
                     break;
                 }
                 self.precondition();
-                let rz_new = dot(&self.r, &self.levels[0].x);
+                let rz_new = dot(&self.r, &self.levels[0].x, &mut self.partials);
                 let beta = rz_new / rz;
                 rz = rz_new;
-                for (d, &z) in self.d.iter_mut().zip(&self.levels[0].x) {
-                    *d = z as f64 + beta * *d;
-                }
+                set_direction(&mut self.d, &self.levels[0].x, beta);
             }
         }
-        for j in 0..ny {
-            for i in 0..nx {
-                p[j * nx + i] = self.xp[padded(nx, i, j)];
+        let xp = &self.xp;
+        par::for_rows(0..ny, nx, Band::new(p, 0, nx), |rows, mut p| {
+            for j in rows {
+                let row = padded(nx, 0, j);
+                p.slice_mut(j * nx..(j + 1) * nx)
+                    .copy_from_slice(&xp[row..row + nx]);
             }
-        }
+        });
         self.last_iterations = it;
         self.last_residual = if norm_b > 0.0 { rr / norm_b } else { rr };
         it
@@ -503,8 +636,18 @@ impl Pressure {
 /// (a single running sum is a serial chain it may not reorder).
 const LANES: usize = 8;
 
-/// a·b summed in f64, b in f64 (CG's d·q) or f32 (r·z with z the V-cycle's result).
-fn dot<T: Copy + Into<f64>>(a: &[f64], b: &[T]) -> f64 {
+/// a·b summed in f64, b in f64 (CG's d·q) or f32 (r·z with z the V-cycle's result); per
+/// [`par::CHUNK`], the chunks added in order (the same sum for any number of threads).
+fn dot<T: Copy + Into<f64> + Sync>(a: &[f64], b: &[T], partials: &mut [f64]) -> f64 {
+    let n = a.len();
+    par::sum_chunks(par::chunks(n), par::CHUNK, partials, |k| {
+        let r = par::chunk(n, k);
+        dot_chunk(&a[r.clone()], &b[r])
+    })
+}
+
+#[inline(always)]
+fn dot_chunk<T: Copy + Into<f64>>(a: &[f64], b: &[T]) -> f64 {
     let mut acc = [0.0; LANES];
     let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let tail: f64 = ca
@@ -521,9 +664,63 @@ fn dot<T: Copy + Into<f64>>(a: &[f64], b: &[T]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
+/// CG's new direction d = z + β d (z the V-cycle's result).
+fn set_direction(d: &mut [f64], z: &[f32], beta: f64) {
+    let n = d.len();
+    par::for_rows(
+        0..par::chunks(n),
+        par::CHUNK,
+        Band::new(d, 0, par::CHUNK),
+        |ks, mut d| {
+            let r = par::chunk(n, ks.start).start..par::chunk(n, ks.end - 1).end;
+            for (d, &z) in d.slice_mut(r.clone()).iter_mut().zip(&z[r]) {
+                *d = z as f64 + beta * *d;
+            }
+        },
+    );
+}
+
 /// The CG update x += s d, r −= s q, with r's f32 copy for the next V-cycle; returns the
-/// new ‖r‖².
+/// new ‖r‖² (per [`par::CHUNK`], added in order).
 fn update_solution(
+    s: f64,
+    d: &[f64],
+    q: &[f64],
+    x: &mut [f64],
+    r: &mut [f64],
+    r32: &mut [f32],
+    partials: &mut [f64],
+) -> f64 {
+    let n = r.len();
+    let chunks = par::chunks(n);
+    let c = par::CHUNK;
+    let out = (
+        Band::new(x, 0, c),
+        Band::new(r, 0, c),
+        Band::new(r32, 0, c),
+        Band::new(&mut partials[..chunks], 0, 1),
+    );
+    par::for_rows(
+        0..chunks,
+        c,
+        out,
+        |ks, (mut x, mut r, mut r32, mut part)| {
+            for k in ks {
+                let at = par::chunk(n, k);
+                let (x, r, r32) = (
+                    x.slice_mut(at.clone()),
+                    r.slice_mut(at.clone()),
+                    r32.slice_mut(at.clone()),
+                );
+                part[k] = update_chunk(s, &d[at.clone()], &q[at], x, r, r32);
+            }
+        },
+    );
+    partials[..chunks].iter().sum()
+}
+
+#[inline(always)]
+fn update_chunk(
     s: f64,
     d: &[f64],
     q: &[f64],

@@ -8,6 +8,7 @@
 
 use super::boundary::SideKind;
 use super::grid::Grid;
+use crate::par::{self, Band};
 use crate::scene::{Phase, Side, Walls};
 
 #[derive(Clone)]
@@ -162,20 +163,27 @@ impl Viscous {
             2.0 * mu[g.c(i, c_j)] * (vc[g.v(i, c_j + 1)] - vc[g.v(i, c_j)]) / h
         };
         let tau = |i: usize, j: usize| shear(walls, sides, mu, g, uc, vc, i, j);
-        for j in 0..ny {
-            for i in 1..nx {
-                let r = 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);
-                let div = (txx(i, j) - txx(i - 1, j)) / h + (tau(i, j + 1) - tau(i, j)) / h;
-                self.du[g.u(i, j)] = dt * div / r;
+        let out = (
+            Band::new(&mut self.du, 0, nx + 1),
+            Band::new(&mut self.dv, 0, nx),
+        );
+        par::for_rows(0..ny, 8 * nx, out, |rows, (mut du, mut dv)| {
+            for j in rows {
+                for i in 1..nx {
+                    let r = 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);
+                    let div = (txx(i, j) - txx(i - 1, j)) / h + (tau(i, j + 1) - tau(i, j)) / h;
+                    du[g.u(i, j)] = dt * div / r;
+                }
+                if j == 0 {
+                    continue;
+                }
+                for i in 0..nx {
+                    let r = 0.5 * (rho[g.c(i, j - 1)] + rho[g.c(i, j)]);
+                    let div = (tau(i + 1, j) - tau(i, j)) / h + (tyy(i, j) - tyy(i, j - 1)) / h;
+                    dv[g.v(i, j)] = dt * div / r;
+                }
             }
-        }
-        for j in 1..ny {
-            for i in 0..nx {
-                let r = 0.5 * (rho[g.c(i, j - 1)] + rho[g.c(i, j)]);
-                let div = (tau(i + 1, j) - tau(i, j)) / h + (tyy(i, j) - tyy(i, j - 1)) / h;
-                self.dv[g.v(i, j)] = dt * div / r;
-            }
-        }
+        });
         for (u, d) in u.iter_mut().zip(&self.du) {
             *u += d;
         }

@@ -11,6 +11,7 @@
 
 use super::boundary::{Boundary, Face};
 use super::grid::Grid;
+use crate::par::{self, Band};
 use crate::scene::Side;
 
 /// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
@@ -111,29 +112,41 @@ impl Vof {
     /// Youngs' normal n = −∇φ (3×3 stencil, zero-gradient at walls) and α, mixed cells only.
     fn reconstruct(&mut self, g: &Grid, phi: &[f64]) {
         let (nx, ny) = (g.nx, g.ny);
-        for j in 0..ny {
-            let (jm, jp) = (j.saturating_sub(1), (j + 1).min(ny - 1));
-            for i in 0..nx {
-                let c = g.c(i, j);
-                let f = phi[c];
-                if f <= UNIFORM || f >= 1.0 - UNIFORM {
-                    continue;
+        let out = (
+            Band::new(&mut self.normal_x, 0, nx),
+            Band::new(&mut self.normal_y, 0, nx),
+            Band::new(&mut self.alpha, 0, nx),
+        );
+        par::for_rows(
+            0..ny,
+            nx,
+            out,
+            |rows, (mut normal_x, mut normal_y, mut alpha)| {
+                for j in rows {
+                    let (jm, jp) = (j.saturating_sub(1), (j + 1).min(ny - 1));
+                    for i in 0..nx {
+                        let c = g.c(i, j);
+                        let f = phi[c];
+                        if f <= UNIFORM || f >= 1.0 - UNIFORM {
+                            continue;
+                        }
+                        let (im, ip) = (i.saturating_sub(1), (i + 1).min(nx - 1));
+                        let p = |a: usize, b: usize| phi[g.c(a, b)];
+                        let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm))
+                            - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
+                        let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp))
+                            - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
+                        let (mut mx, mut my) = (-gx, -gy);
+                        if mx.abs() + my.abs() < 1e-14 {
+                            (mx, my) = (0.0, 1.0); // flat: liquid below
+                        }
+                        normal_x[c] = mx;
+                        normal_y[c] = my;
+                        alpha[c] = line_constant(mx, my, f);
+                    }
                 }
-                let (im, ip) = (i.saturating_sub(1), (i + 1).min(nx - 1));
-                let p = |a: usize, b: usize| phi[g.c(a, b)];
-                let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm))
-                    - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
-                let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp))
-                    - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
-                let (mut mx, mut my) = (-gx, -gy);
-                if mx.abs() + my.abs() < 1e-14 {
-                    (mx, my) = (0.0, 1.0); // flat: liquid below
-                }
-                self.normal_x[c] = mx;
-                self.normal_y[c] = my;
-                self.alpha[c] = line_constant(mx, my, f);
-            }
-        }
+            },
+        );
     }
 
     /// Liquid fraction (of h²) leaving `donor` through a face moving σ (signed, in cell
@@ -220,46 +233,64 @@ impl Vof {
         if let Some(b) = boundary {
             self.boundary_fluxes(g, phi, vel, k, b, along_x);
         }
-        if along_x {
-            for j in 0..ny {
-                for i in 1..nx {
-                    let sigma = vel[g.u(i, j)] * k;
-                    let donor = if sigma > 0.0 {
-                        g.c(i - 1, j)
-                    } else {
-                        g.c(i, j)
-                    };
-                    self.flux_x[g.u(i, j)] = self.face_flux(phi, donor, sigma, true);
-                }
-            }
-            for j in 0..ny {
-                for i in 0..nx {
-                    let (w, e) = (g.u(i, j), g.u(i + 1, j));
-                    let c = g.c(i, j);
-                    phi[c] += -(self.flux_x[e] - self.flux_x[w])
-                        + self.compress[c] * (vel[e] - vel[w]) * k;
-                }
-            }
+        // the faces' fluxes from φ, then φ from the fluxes: two row-parallel passes
+        let mut flux = std::mem::take(if along_x {
+            &mut self.flux_x
         } else {
-            for j in 1..ny {
+            &mut self.flux_y
+        });
+        {
+            let (this, phi) = (&*self, &*phi);
+            let stride = if along_x { nx + 1 } else { nx };
+            par::for_rows(
+                0..ny,
+                nx,
+                Band::new(&mut flux, 0, stride),
+                |rows, mut flux| {
+                    for j in rows {
+                        if along_x {
+                            for i in 1..nx {
+                                let sigma = vel[g.u(i, j)] * k;
+                                let donor = if sigma > 0.0 {
+                                    g.c(i - 1, j)
+                                } else {
+                                    g.c(i, j)
+                                };
+                                flux[g.u(i, j)] = this.face_flux(phi, donor, sigma, true);
+                            }
+                        } else if j > 0 {
+                            for i in 0..nx {
+                                let sigma = vel[g.v(i, j)] * k;
+                                let donor = if sigma > 0.0 {
+                                    g.c(i, j - 1)
+                                } else {
+                                    g.c(i, j)
+                                };
+                                flux[g.v(i, j)] = this.face_flux(phi, donor, sigma, false);
+                            }
+                        }
+                    }
+                },
+            );
+        }
+        let (compress, fl) = (&self.compress, &flux);
+        par::for_rows(0..ny, nx, Band::new(phi, 0, nx), |rows, mut phi| {
+            for j in rows {
                 for i in 0..nx {
-                    let sigma = vel[g.v(i, j)] * k;
-                    let donor = if sigma > 0.0 {
-                        g.c(i, j - 1)
+                    let (lo, hi) = if along_x {
+                        (g.u(i, j), g.u(i + 1, j))
                     } else {
-                        g.c(i, j)
+                        (g.v(i, j), g.v(i, j + 1))
                     };
-                    self.flux_y[g.v(i, j)] = self.face_flux(phi, donor, sigma, false);
-                }
-            }
-            for j in 0..ny {
-                for i in 0..nx {
-                    let (s, n) = (g.v(i, j), g.v(i, j + 1));
                     let c = g.c(i, j);
-                    phi[c] += -(self.flux_y[n] - self.flux_y[s])
-                        + self.compress[c] * (vel[n] - vel[s]) * k;
+                    phi[c] += -(fl[hi] - fl[lo]) + compress[c] * (vel[hi] - vel[lo]) * k;
                 }
             }
+        });
+        if along_x {
+            self.flux_x = flux;
+        } else {
+            self.flux_y = flux;
         }
     }
 
@@ -276,9 +307,18 @@ impl Vof {
         dt: f64,
         boundary: Option<&Boundary>,
     ) {
-        for (c, &f) in self.compress.iter_mut().zip(phi.iter()) {
-            *c = if f > 0.5 { 1.0 } else { 0.0 };
-        }
+        let (nx, phi_in) = (g.nx, &*phi);
+        par::for_rows(
+            0..g.ny,
+            nx,
+            Band::new(&mut self.compress, 0, nx),
+            |rows, mut cs| {
+                let cells = rows.start * nx..rows.end * nx;
+                for (c, &f) in cs.slice_mut(cells.clone()).iter_mut().zip(&phi_in[cells]) {
+                    *c = if f > 0.5 { 1.0 } else { 0.0 };
+                }
+            },
+        );
         (self.entered, self.left) = (0.0, 0.0);
         let x_first = self.x_first;
         self.sweep(g, phi, if x_first { u } else { v }, dt, x_first, boundary);

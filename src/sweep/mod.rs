@@ -35,6 +35,10 @@ struct SweepFile {
     metrics: BTreeMap<String, String>,
     #[serde(default)]
     slurm: SlurmSpec,
+    /// Threads of each run (`--threads`); 1 when absent: a sweep runs several runs at once
+    /// instead (`--jobs`, the SLURM array).
+    #[serde(default)]
+    threads: Option<usize>,
 }
 
 /// `[slurm]`: the array's resources; each key is optional (SLURM's defaults apply).
@@ -90,6 +94,8 @@ pub struct Plan {
     /// Column name → metric, sorted by name.
     pub metrics: Vec<(String, Metric)>,
     pub slurm: SlurmSpec,
+    /// Threads of each run (the sweep file's `threads`, else 1).
+    pub threads: usize,
 }
 
 /// Bad input in a sweep file: the file, the key and what is valid (exit code 2).
@@ -146,7 +152,7 @@ pub fn plan(path: &Path) -> Result<Plan, SweepError> {
             file: name.clone(),
             key,
             message: format!(
-                "{} (valid keys: case, out, mode, [axes], [metrics], [slurm] with partition, time, cpus_per_task, mem, max_parallel)",
+                "{} (valid keys: case, out, mode, threads, [axes], [metrics], [slurm] with partition, time, cpus_per_task, mem, max_parallel)",
                 e.inner().message().trim()
             ),
         }
@@ -245,6 +251,19 @@ pub fn plan(path: &Path) -> Result<Plan, SweepError> {
             "must be at least 1 (the array's %N throttle)".into(),
         ));
     }
+    let threads = file.threads.unwrap_or(1);
+    if threads == 0 {
+        return Err(err(
+            Some("threads"),
+            "must be at least 1 (the threads of each run)".into(),
+        ));
+    }
+    if let Some(c) = file.slurm.cpus_per_task.filter(|&c| (c as usize) < threads) {
+        return Err(err(
+            Some("threads"),
+            format!("{threads} threads per run need slurm.cpus_per_task of at least {threads}, not {c} (or leave cpus_per_task out: it is then the number of threads)"),
+        ));
+    }
     Ok(Plan {
         file: abs,
         case: case_path,
@@ -254,6 +273,7 @@ pub fn plan(path: &Path) -> Result<Plan, SweepError> {
         runs,
         metrics,
         slurm: file.slurm,
+        threads,
     })
 }
 

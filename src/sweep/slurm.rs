@@ -51,7 +51,12 @@ pub fn scripts(plan: &Plan, exe: &Path) -> Scripts {
         plan.out.display(),
         dir.join("task-%A_%a.out").display(),
     );
-    if let Some(c) = plan.slurm.cpus_per_task {
+    // a task's cpus are its run's threads unless [slurm] asks for more
+    let cpus = plan
+        .slurm
+        .cpus_per_task
+        .or((plan.threads > 1).then_some(plan.threads as u32));
+    if let Some(c) = cpus {
         array += &format!("#SBATCH --cpus-per-task={c}\n");
     }
     array += &common;

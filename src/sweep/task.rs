@@ -64,6 +64,7 @@ pub fn run_task(plan: &Plan, index: usize, interrupt: &AtomicBool) -> Result<Tas
     for s in &run.sets {
         command += &format!(" --set '{s}'");
     }
+    command += &format!(" --threads {}", plan.threads);
     log.line(&format!(
         "run {index} of {}: {command}",
         plan.file.display()
@@ -76,6 +77,7 @@ pub fn run_task(plan: &Plan, index: usize, interrupt: &AtomicBool) -> Result<Tas
         quiet: true,
         progress: false,
         live: None,
+        threads: Some(plan.threads),
     };
     let started = Instant::now();
     let (code, diagnosis) = match run::load(&opts) {
