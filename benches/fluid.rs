@@ -33,6 +33,8 @@ fn configure(group: &mut BenchmarkGroup<'_, WallTime>) {
 }
 
 fn fluid_step(c: &mut Criterion) {
+    // one thread, as docs/performance.md's table (SIEVEFLOW_THREADS=N for more)
+    sieveflow::par::global_from_env();
     let mut group = c.benchmark_group("fluid_step");
     configure(&mut group);
     for n in [64, 128, 256, 512] {
@@ -51,6 +53,7 @@ fn fluid_step(c: &mut Criterion) {
 /// The projection of one step: the state after the step's prediction is cloned outside
 /// the timing, so every sample solves the same warm-started problem.
 fn projection(c: &mut Criterion) {
+    sieveflow::par::global_from_env();
     let mut group = c.benchmark_group("projection");
     configure(&mut group);
     for n in [64, 128, 256, 512] {

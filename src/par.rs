@@ -29,7 +29,7 @@ pub fn threads() -> usize {
 }
 
 /// Whether `work` cell updates are worth splitting over the pool's threads.
-#[inline]
+#[inline(always)]
 pub fn worth_it(work: usize) -> bool {
     work >= MIN_WORK && threads() > 1
 }
@@ -139,6 +139,11 @@ rows_tuple!(A, B, C, D, E, F);
 /// (`work_per_row` × rows cell updates, [`worth_it`]); inline on this thread otherwise.
 /// `out`'s bands hold the rows they are given (and the first and last band whatever lies
 /// before and after).
+// inline(always): the serial path's call of `f` then sits in the caller, where the loop
+// keeps the caller's aliasing facts (measured: the VOF 30 % slower at 128² without it). The
+// closures are `move`: what they capture by value is then known not to change under the
+// loop's writes (the momentum sweeps: 20 % at 128² with captures by reference).
+#[inline(always)]
 pub fn for_rows<R: Rows, F>(rows: Range<usize>, work_per_row: usize, out: R, f: F)
 where
     F: Fn(Range<usize>, R) + Sync,
@@ -195,7 +200,7 @@ where
         0..chunks,
         work_per_chunk,
         Band::new(partials, 0, 1),
-        |ks, mut out| {
+        move |ks, mut out| {
             for k in ks {
                 out[k] = partial(k);
             }
@@ -276,4 +281,36 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
         .thread_name(|k| format!("sieveflow-{k}"))
         .build()
         .map_err(|e| format!("cannot start {threads} threads: {e}"))
+}
+
+/// For the measuring tools and benches that step a `Simulation` or `Fluid` directly
+/// (outside a run's pool): rayon's global pool with `SIEVEFLOW_THREADS` threads, default 1,
+/// so their tables stay one-core numbers unless asked. Returns the number of threads.
+pub fn global_from_env() -> usize {
+    let n = std::env::var("SIEVEFLOW_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    // Already built (a second call): keep the pool there is.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global();
+    rayon::current_num_threads()
+}
+
+/// `f(a, b)` with `a` and `b` as function arguments: the compiler then knows that writes
+/// through them change nothing else `f` reads (it cannot know that of a [`Band`]'s rows).
+#[inline(always)]
+pub fn restrict2<A: ?Sized, B: ?Sized, R>(
+    a: &mut A,
+    b: &mut B,
+    f: impl FnOnce(&mut A, &mut B) -> R,
+) -> R {
+    f(a, b)
+}
+
+/// [`restrict2`] for one slice.
+#[inline(always)]
+pub fn restrict<A: ?Sized, R>(a: &mut A, f: impl FnOnce(&mut A) -> R) -> R {
+    f(a)
 }

@@ -2,12 +2,14 @@
 //! (wall time, per-cell cost, CG iterations, max speed and max liquid speed, volume drift,
 //! front error). Environment: WHERE=1 prints where the largest speed is every EVERY steps
 //! (default 100) from t = AFTER on (default 0); PATCH=k adds the φ and cell velocities of the
-//! (2k + 1)² cells around it.
+//! (2k + 1)² cells around it. SIEVEFLOW_THREADS=N steps on N threads (default 1; the 1-vs-N
+//! table: the thread_scaling tool).
 use sieveflow::case;
 use sieveflow::sim::Simulation;
 use std::time::Instant;
 
 fn main() {
+    let threads = sieveflow::par::global_from_env();
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(128);
     let t_end: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.35);
@@ -92,7 +94,7 @@ fn main() {
         ps[0], ps[1], ps[2], ps[3]
     );
     println!(
-        "n={n} steps={} wall={wall:.3}s per-step={:.3}ms ns/cell/step={:.1} mean-cg-iters={:.2} max_speed={max_speed:.2} max_liquid_speed={max_liquid:.2} front={:.4} dV/V={:.2e} phi=[{lo:.2e}, {:.12}]",
+        "n={n} threads={threads} steps={} wall={wall:.3}s per-step={:.3}ms ns/cell/step={:.1} mean-cg-iters={:.2} max_speed={max_speed:.2} max_liquid_speed={max_liquid:.2} front={:.4} dV/V={:.2e} phi=[{lo:.2e}, {:.12}]",
         sim.steps,
         1e3 * wall / sim.steps as f64,
         1e9 * wall / (sim.steps as f64 * (n * n) as f64),

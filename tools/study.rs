@@ -602,6 +602,8 @@ fn panel(
 }
 
 fn main() -> ExitCode {
+    // one thread, as the tables say (SIEVEFLOW_THREADS=N for more)
+    sieveflow::par::global_from_env();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut only: Option<String> = None;
     let mut fine = false;

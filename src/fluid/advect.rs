@@ -166,7 +166,7 @@ impl Momentum {
         );
         let (uu, vv) = (&*u, &*v);
         // rows of u-faces, v-faces (the last band also the top row) and cells
-        par::for_rows(0..ny, 3 * nx, out, |rows, (mut mx, mut my, mut rm)| {
+        par::for_rows(0..ny, 3 * nx, out, move |rows, (mut mx, mut my, mut rm)| {
             let last = rows.end == ny;
             let faces = rows.start * (nx + 1)..rows.end * (nx + 1);
             for ((m, &vel), &fl) in mx
@@ -233,7 +233,9 @@ impl Momentum {
             Band::new(&mut self.mass_a, 0, nx),
         );
         let uu = &*u;
-        par::for_rows(0..ny, nx, out, |rows, (mut flux_a, mut mass_a)| {
+        par::for_rows(0..ny, nx, out, move |rows, (mut flux_a, mut mass_a)| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (uu, mass_x, rho_b) = (uu, &mass_x[..], rho_b);
             for j in rows {
                 // row slices: u-faces 0..=nx and cells 0..nx of row j (no per-access indexing)
                 let faces = j * (nx + 1)..(j + 1) * (nx + 1);
@@ -242,32 +244,37 @@ impl Momentum {
                 // density of the u-control volume of face a (its two cells; one at a wall)
                 let cv = |a: usize| 0.5 * (rho_row[a.saturating_sub(1)] + rho_row[a.min(nx - 1)]);
                 let cells = j * nx..(j + 1) * nx;
-                let flux = flux_a.slice_mut(cells.clone());
-                let mass = mass_a.slice_mut(cells);
-                for c in 0..nx {
-                    let m = 0.5 * (m_row[c] + m_row[c + 1]);
-                    let w = [
-                        u_row[c.saturating_sub(1)],
-                        u_row[c],
-                        u_row[c + 1],
-                        u_row[(c + 2).min(nx)],
-                    ];
-                    let val = upwind_value(m, w, [cv(c), cv(c + 1)], pure);
-                    flux[c] = m * val;
-                    mass[c] = m;
-                }
+                let (flux, mass) = (flux_a.slice_mut(cells.clone()), mass_a.slice_mut(cells));
+                par::restrict2(flux, mass, |flux, mass| {
+                    for c in 0..nx {
+                        let m = 0.5 * (m_row[c] + m_row[c + 1]);
+                        let w = [
+                            u_row[c.saturating_sub(1)],
+                            u_row[c],
+                            u_row[c + 1],
+                            u_row[(c + 2).min(nx)],
+                        ];
+                        let val = upwind_value(m, w, [cv(c), cv(c + 1)], pure);
+                        flux[c] = m * val;
+                        mass[c] = m;
+                    }
+                });
             }
         });
         let (flux_a, mass_a) = (&self.flux_a, &self.mass_a);
-        par::for_rows(0..ny, nx, Band::new(u, 0, nx + 1), |rows, mut u| {
+        par::for_rows(0..ny, nx, Band::new(u, 0, nx + 1), move |rows, mut u| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (g, flux_a, mass_a, rho_a) = (*g, &flux_a[..], &mass_a[..], rho_a);
             for j in rows {
-                for i in 1..nx {
-                    let (w, e) = (g.c(i - 1, j), g.c(i, j));
-                    let f = g.u(i, j);
-                    let m_after = 0.5 * (rho_a[w] + rho_a[e]);
-                    let out = (flux_a[e] - flux_a[w]) - (mass_a[e] - mass_a[w]) * u[f];
-                    u[f] -= out / m_after;
-                }
+                let faces = g.u(0, j)..g.u(0, j) + nx + 1;
+                par::restrict(u.slice_mut(faces), |u| {
+                    for i in 1..nx {
+                        let (w, e) = (g.c(i - 1, j), g.c(i, j));
+                        let m_after = 0.5 * (rho_a[w] + rho_a[e]);
+                        let out = (flux_a[e] - flux_a[w]) - (mass_a[e] - mass_a[w]) * u[i];
+                        u[i] -= out / m_after;
+                    }
+                });
             }
         });
         // v control volumes: fluxes at the corners (col, j); zero on the side walls.
@@ -276,7 +283,9 @@ impl Momentum {
             Band::new(&mut self.mass_b, 0, stride),
         );
         let vv = &*v;
-        par::for_rows(1..ny, nx, out, |rows, (mut flux_b, mut mass_b)| {
+        par::for_rows(1..ny, nx, out, move |rows, (mut flux_b, mut mass_b)| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (vv, mass_x, rho_b) = (vv, &mass_x[..], rho_b);
             for j in rows {
                 let v_row = &vv[j * nx..(j + 1) * nx];
                 let (m_s, m_n) = (
@@ -285,25 +294,26 @@ impl Momentum {
                 );
                 let (below, above) = (&rho_b[(j - 1) * nx..j * nx], &rho_b[j * nx..(j + 1) * nx]);
                 let corners = j * stride..(j + 1) * stride;
-                let flux = flux_b.slice_mut(corners.clone());
-                let mass = mass_b.slice_mut(corners);
-                for col in 1..nx {
-                    let m = 0.5 * (m_s[col] + m_n[col]);
-                    let w = [
-                        v_row[col.saturating_sub(2)],
-                        v_row[col - 1],
-                        v_row[col],
-                        v_row[(col + 1).min(nx - 1)],
-                    ];
-                    // densities of the v-control volumes of faces col − 1 and col
-                    let r = [
-                        0.5 * (below[col - 1] + above[col - 1]),
-                        0.5 * (below[col] + above[col]),
-                    ];
-                    let val = upwind_value(m, w, r, pure);
-                    flux[col] = m * val;
-                    mass[col] = m;
-                }
+                let (flux, mass) = (flux_b.slice_mut(corners.clone()), mass_b.slice_mut(corners));
+                par::restrict2(flux, mass, |flux, mass| {
+                    for col in 1..nx {
+                        let m = 0.5 * (m_s[col] + m_n[col]);
+                        let w = [
+                            v_row[col.saturating_sub(2)],
+                            v_row[col - 1],
+                            v_row[col],
+                            v_row[(col + 1).min(nx - 1)],
+                        ];
+                        // densities of the v-control volumes of faces col − 1 and col
+                        let r = [
+                            0.5 * (below[col - 1] + above[col - 1]),
+                            0.5 * (below[col] + above[col]),
+                        ];
+                        let val = upwind_value(m, w, r, pure);
+                        flux[col] = m * val;
+                        mass[col] = m;
+                    }
+                });
                 if let Some(kinds) = sides {
                     for (col, side, inside) in [(0, Side::Left, 0), (nx, Side::Right, nx - 1)] {
                         if kinds[side as usize] == SideKind::Wall {
@@ -322,15 +332,18 @@ impl Momentum {
             }
         });
         let (flux_b, mass_b) = (&self.flux_b, &self.mass_b);
-        par::for_rows(1..ny, nx, Band::new(v, 0, nx), |rows, mut v| {
+        par::for_rows(1..ny, nx, Band::new(v, 0, nx), move |rows, mut v| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (g, flux_b, mass_b, rho_a) = (*g, &flux_b[..], &mass_b[..], rho_a);
             for j in rows {
-                for i in 0..nx {
-                    let f = g.v(i, j);
-                    let m_after = 0.5 * (rho_a[g.c(i, j - 1)] + rho_a[g.c(i, j)]);
-                    let (w, e) = (j * stride + i, j * stride + i + 1);
-                    let out = (flux_b[e] - flux_b[w]) - (mass_b[e] - mass_b[w]) * v[f];
-                    v[f] -= out / m_after;
-                }
+                par::restrict(v.slice_mut(g.v(0, j)..g.v(0, j) + nx), |v| {
+                    for i in 0..nx {
+                        let m_after = 0.5 * (rho_a[g.c(i, j - 1)] + rho_a[g.c(i, j)]);
+                        let (w, e) = (j * stride + i, j * stride + i + 1);
+                        let out = (flux_b[e] - flux_b[w]) - (mass_b[e] - mass_b[w]) * v[i];
+                        v[i] -= out / m_after;
+                    }
+                });
             }
         });
     }
@@ -376,7 +389,9 @@ impl Momentum {
             Band::new(&mut self.mass_b, 0, stride),
         );
         let uu = &*u;
-        par::for_rows(1..ny, nx, out, |rows, (mut flux_b, mut mass_b)| {
+        par::for_rows(1..ny, nx, out, move |rows, (mut flux_b, mut mass_b)| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (uu, mass_y, rho_b) = (uu, &mass_y[..], rho_b);
             for row in rows {
                 let u_row = |b: usize| &uu[b * (nx + 1)..(b + 1) * (nx + 1)];
                 let (u_far, u_lo, u_hi, u_next) = (
@@ -391,28 +406,33 @@ impl Momentum {
                     &rho_b[row * nx..(row + 1) * nx],
                 );
                 let corners = row * stride..(row + 1) * stride;
-                let flux = flux_b.slice_mut(corners.clone());
-                let mass = mass_b.slice_mut(corners);
-                for i in 1..nx {
-                    let m = 0.5 * (m_row[i - 1] + m_row[i]);
-                    // densities of the u-control volumes of face i in rows row − 1 and row
-                    let r = [0.5 * (lo[i - 1] + lo[i]), 0.5 * (hi[i - 1] + hi[i])];
-                    let val = upwind_value(m, [u_far[i], u_lo[i], u_hi[i], u_next[i]], r, pure);
-                    flux[i] = m * val;
-                    mass[i] = m;
-                }
+                let (flux, mass) = (flux_b.slice_mut(corners.clone()), mass_b.slice_mut(corners));
+                par::restrict2(flux, mass, |flux, mass| {
+                    for i in 1..nx {
+                        let m = 0.5 * (m_row[i - 1] + m_row[i]);
+                        // densities of the u-control volumes of face i in rows row − 1 and row
+                        let r = [0.5 * (lo[i - 1] + lo[i]), 0.5 * (hi[i - 1] + hi[i])];
+                        let w = [u_far[i], u_lo[i], u_hi[i], u_next[i]];
+                        let val = upwind_value(m, w, r, pure);
+                        flux[i] = m * val;
+                        mass[i] = m;
+                    }
+                });
             }
         });
         let (flux_b, mass_b) = (&self.flux_b, &self.mass_b);
-        par::for_rows(0..ny, nx, Band::new(u, 0, nx + 1), |rows, mut u| {
+        par::for_rows(0..ny, nx, Band::new(u, 0, nx + 1), move |rows, mut u| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (g, flux_b, mass_b, rho_a) = (*g, &flux_b[..], &mass_b[..], rho_a);
             for j in rows {
-                for i in 1..nx {
-                    let f = g.u(i, j);
-                    let m_after = 0.5 * (rho_a[g.c(i - 1, j)] + rho_a[g.c(i, j)]);
-                    let (s, n) = (j * stride + i, (j + 1) * stride + i);
-                    let out = (flux_b[n] - flux_b[s]) - (mass_b[n] - mass_b[s]) * u[f];
-                    u[f] -= out / m_after;
-                }
+                par::restrict(u.slice_mut(g.u(0, j)..g.u(0, j) + nx + 1), |u| {
+                    for i in 1..nx {
+                        let m_after = 0.5 * (rho_a[g.c(i - 1, j)] + rho_a[g.c(i, j)]);
+                        let (s, n) = (j * stride + i, (j + 1) * stride + i);
+                        let out = (flux_b[n] - flux_b[s]) - (mass_b[n] - mass_b[s]) * u[i];
+                        u[i] -= out / m_after;
+                    }
+                });
             }
         });
         // v control volumes (interior faces j = 1..ny-1, spanning cells j-1 and j):
@@ -422,7 +442,9 @@ impl Momentum {
             Band::new(&mut self.mass_a, 0, nx),
         );
         let vv = &*v;
-        par::for_rows(0..ny, nx, out, |rows, (mut flux_a, mut mass_a)| {
+        par::for_rows(0..ny, nx, out, move |rows, (mut flux_a, mut mass_a)| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (vv, mass_y, rho_b) = (vv, &mass_y[..], rho_b);
             for c in rows {
                 // row slices: the v-face rows c − 1 … c + 2 (clamped to the walls) and the cell
                 // rows whose means are the densities of v-control volumes c and c + 1
@@ -444,27 +466,32 @@ impl Momentum {
                     rho_row((c + 1).min(ny - 1)),
                 );
                 let cells = c * nx..(c + 1) * nx;
-                let flux = flux_a.slice_mut(cells.clone());
-                let mass = mass_a.slice_mut(cells);
-                for i in 0..nx {
-                    let m = 0.5 * (m_lo[i] + m_hi[i]);
-                    let r = [0.5 * (below[i] + centre[i]), 0.5 * (centre[i] + above[i])];
-                    let val = upwind_value(m, [v_far[i], v_lo[i], v_hi[i], v_next[i]], r, pure);
-                    flux[i] = m * val;
-                    mass[i] = m;
-                }
+                let (flux, mass) = (flux_a.slice_mut(cells.clone()), mass_a.slice_mut(cells));
+                par::restrict2(flux, mass, |flux, mass| {
+                    for i in 0..nx {
+                        let m = 0.5 * (m_lo[i] + m_hi[i]);
+                        let r = [0.5 * (below[i] + centre[i]), 0.5 * (centre[i] + above[i])];
+                        let w = [v_far[i], v_lo[i], v_hi[i], v_next[i]];
+                        let val = upwind_value(m, w, r, pure);
+                        flux[i] = m * val;
+                        mass[i] = m;
+                    }
+                });
             }
         });
         let (flux_a, mass_a) = (&self.flux_a, &self.mass_a);
-        par::for_rows(1..ny, nx, Band::new(v, 0, nx), |rows, mut v| {
+        par::for_rows(1..ny, nx, Band::new(v, 0, nx), move |rows, mut v| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (g, flux_a, mass_a, rho_a) = (*g, &flux_a[..], &mass_a[..], rho_a);
             for j in rows {
-                for i in 0..nx {
-                    let f = g.v(i, j);
-                    let (s, n) = (g.c(i, j - 1), g.c(i, j));
-                    let m_after = 0.5 * (rho_a[s] + rho_a[n]);
-                    let out = (flux_a[n] - flux_a[s]) - (mass_a[n] - mass_a[s]) * v[f];
-                    v[f] -= out / m_after;
-                }
+                par::restrict(v.slice_mut(g.v(0, j)..g.v(0, j) + nx), |v| {
+                    for i in 0..nx {
+                        let (s, n) = (g.c(i, j - 1), g.c(i, j));
+                        let m_after = 0.5 * (rho_a[s] + rho_a[n]);
+                        let out = (flux_a[n] - flux_a[s]) - (mass_a[n] - mass_a[s]) * v[i];
+                        v[i] -= out / m_after;
+                    }
+                });
             }
         });
     }

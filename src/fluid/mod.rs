@@ -176,7 +176,7 @@ impl Fluid {
             0..self.grid.ny,
             nx,
             Band::new(&mut self.rho, 0, nx),
-            |rows, mut rho| {
+            move |rows, mut rho| {
                 let cells = rows.start * nx..rows.end * nx;
                 for (r, &f) in rho.slice_mut(cells.clone()).iter_mut().zip(&phi[cells]) {
                     *r = rg + (rl - rg) * f;
@@ -307,7 +307,7 @@ impl Fluid {
             Band::new(&mut self.u, 0, g.nx + 1),
             Band::new(&mut self.v, 0, g.nx),
         );
-        par::for_rows(0..g.ny, 2 * g.nx, out, |rows, (mut u, mut v)| {
+        par::for_rows(0..g.ny, 2 * g.nx, out, move |rows, (mut u, mut v)| {
             for j in rows {
                 for i in 1..g.nx {
                     u[g.u(i, j)] += dt * gravity[0];
@@ -338,7 +338,7 @@ impl Fluid {
         if self.has_solids {
             let (solid_mass, solid, rho) = (&self.solid_mass, &self.solid, &self.rho);
             let mix = Band::new(&mut self.rho_mix, 0, g.nx);
-            par::for_rows(0..g.ny, g.nx, mix, |rows, mut mix| {
+            par::for_rows(0..g.ny, g.nx, mix, move |rows, mut mix| {
                 for c in rows.start * g.nx..rows.end * g.nx {
                     mix[c] = solid_mass[c] + (1.0 - solid[c]) * rho[c];
                 }
@@ -369,7 +369,7 @@ impl Fluid {
             0..g.ny,
             nx,
             Band::new(&mut self.rhs, 0, nx),
-            |rows, mut rhs| {
+            move |rows, mut rhs| {
                 for j in rows {
                     let u = &uu[j * (nx + 1)..(j + 1) * (nx + 1)];
                     let (vs, vn) = (&vv[j * nx..(j + 1) * nx], &vv[(j + 1) * nx..(j + 2) * nx]);
@@ -407,12 +407,12 @@ impl Fluid {
             Band::new(&mut self.v, 0, nx),
             Band::new(&mut self.accel_y, 0, nx),
         );
-        let pressure = &self.pressure;
+        let (pressure, p) = (&self.pressure, &p[..]);
         par::for_rows(
             0..g.ny,
             2 * nx,
             out,
-            |rows, (mut uu, mut ax, mut vv, mut ay)| {
+            move |rows, (mut uu, mut ax, mut vv, mut ay)| {
                 for j in rows {
                     let row = &p[j * nx..(j + 1) * nx];
                     let faces = j * (nx + 1) + 1..j * (nx + 1) + nx;

@@ -62,18 +62,22 @@ struct Operator {
 }
 
 impl Operator {
-    /// out = A x over the interior cells.
-    fn apply(&self, x: &[f64], out: &mut [f64]) {
-        let (nx, s) = (self.nx, self.nx + 2);
-        let out = Band::new(out, s, s);
-        par::for_rows(0..self.ny, nx, out, |rows, mut out| {
+    /// out = A x and returns x·out, summed per row and the rows added in order (one pass,
+    /// one fork-join: CG's q = A d with d·q). `partials`: at least ny entries.
+    fn apply_dot(&self, x: &[f64], out: &mut [f64], partials: &mut [f64]) -> f64 {
+        let (nx, ny, s) = (self.nx, self.ny, self.nx + 2);
+        let bands = (Band::new(out, s, s), Band::new(&mut partials[..ny], 0, 1));
+        par::for_rows(0..ny, nx, bands, move |rows, (mut out, mut part)| {
             for j in rows {
                 let row = padded(nx, 0, j);
-                for (o, c) in out.slice_mut(row..row + nx).iter_mut().zip(row..) {
+                let o = out.slice_mut(row..row + nx);
+                for (o, c) in o.iter_mut().zip(row..) {
                     *o = stencil(&self.ax, &self.ay, x, c, s);
                 }
+                part[j] = dot_chunk(&x[row..row + nx], o);
             }
         });
+        partials[..ny].iter().sum()
     }
 }
 
@@ -118,7 +122,7 @@ impl Level {
         let (nx, s) = (self.nx, self.stride());
         let (ax, ay) = (&self.ax, &self.ay);
         let inv = Band::new(&mut self.inv_diag, s, s);
-        par::for_rows(0..self.ny, nx, inv, |rows, mut inv| {
+        par::for_rows(0..self.ny, nx, inv, move |rows, mut inv| {
             for j in rows {
                 for i in 0..nx {
                     let c = padded(nx, i, j);
@@ -269,7 +273,8 @@ pub struct Pressure {
     r: Vec<f64>,
     d: Vec<f64>,
     q: Vec<f64>,
-    /// The partial sums of a reduction, one per [`par::CHUNK`] of a padded vector.
+    /// The partial sums of a reduction, one per [`par::CHUNK`] of a padded vector (or per
+    /// row).
     partials: Vec<f64>,
     /// Relative tolerance on ‖r‖₂/‖b‖₂.
     pub tolerance: f64,
@@ -308,7 +313,7 @@ impl Pressure {
             r: vec![0.0; n],
             d: vec![0.0; n],
             q: vec![0.0; n],
-            partials: vec![0.0; par::chunks(n)],
+            partials: vec![0.0; par::chunks(n).max(ny)],
             tolerance,
             dirichlet: false,
             last_iterations: 0,
@@ -326,7 +331,7 @@ impl Pressure {
             Band::new(&mut self.op.ax, s, s),
             Band::new(&mut self.op.ay, s, s),
         );
-        par::for_rows(0..ny, 2 * nx, out, |rows, (mut ax, mut ay)| {
+        par::for_rows(0..ny, 2 * nx, out, move |rows, (mut ax, mut ay)| {
             for j in rows {
                 let r = &rho[j * nx..(j + 1) * nx];
                 let a = ax.slice_mut(padded(nx, 0, j)..padded(nx, nx - 1, j));
@@ -413,7 +418,7 @@ impl Pressure {
         });
         // the f32 copy, whole padded rows (ghost row 0 with row 0, the last with the last)
         let out = (Band::new(&mut l0.ax, 0, s), Band::new(&mut l0.ay, 0, s));
-        par::for_rows(0..op.ny + 2, s, out, |rows, (mut fx, mut fy)| {
+        par::for_rows(0..op.ny + 2, s, out, move |rows, (mut fx, mut fy)| {
             let r = rows.start * s..rows.end * s;
             for (a, &b) in fx.slice_mut(r.clone()).iter_mut().zip(&ax[r.clone()]) {
                 *a = b as f32;
@@ -428,7 +433,7 @@ impl Pressure {
             let (f, c) = (&fine[k - 1], &mut coarse[0]);
             let (cnx, cs, fs) = (c.nx, c.stride(), f.stride());
             let out = (Band::new(&mut c.ax, cs, cs), Band::new(&mut c.ay, cs, cs));
-            par::for_rows(0..c.ny, 4 * cnx, out, |rows, (mut cax, mut cay)| {
+            par::for_rows(0..c.ny, 4 * cnx, out, move |rows, (mut cax, mut cay)| {
                 for j in rows {
                     for i in 0..cnx {
                         let cc = padded(cnx, i, j);
@@ -475,7 +480,7 @@ impl Pressure {
                 0..c.ny,
                 4 * cnx,
                 Band::new(&mut c.b, cs, cs),
-                |rows, mut cb| {
+                move |rows, mut cb| {
                     for j in rows {
                         for i in 0..cnx {
                             let (f00, f11) = (f.at(2 * i, 2 * j), f.at(2 * i + 1, 2 * j + 1));
@@ -501,7 +506,7 @@ impl Pressure {
             let fs = f.stride();
             let (fnx, cnx) = (f.nx, c.nx);
             let fx = Band::new(&mut f.x, fs, 2 * fs);
-            par::for_rows(0..c.ny, 4 * cnx, fx, |rows, mut fx| {
+            par::for_rows(0..c.ny, 4 * cnx, fx, move |rows, mut fx| {
                 for j in rows {
                     for i in 0..cnx {
                         let e = c.x[c.at(i, j)];
@@ -534,13 +539,19 @@ impl Pressure {
             }) / m as f64
         };
         // Work in the padded layout: ghosts stay zero in every vector.
-        par::for_rows(0..ny, nx, Band::new(&mut self.xp, s, s), |rows, mut xp| {
-            for j in rows {
-                let row = padded(nx, 0, j);
-                xp.slice_mut(row..row + nx)
-                    .copy_from_slice(&p[j * nx..(j + 1) * nx]);
-            }
-        });
+        let p_in = &*p;
+        par::for_rows(
+            0..ny,
+            nx,
+            Band::new(&mut self.xp, s, s),
+            move |rows, mut xp| {
+                for j in rows {
+                    let row = padded(nx, 0, j);
+                    xp.slice_mut(row..row + nx)
+                        .copy_from_slice(&p_in[j * nx..(j + 1) * nx]);
+                }
+            },
+        );
         {
             // r = b − A x, its f32 copy for the V-cycle, and b itself in q (for ‖b‖)
             let (op, xp) = (&self.op, &self.xp);
@@ -549,7 +560,7 @@ impl Pressure {
                 Band::new(&mut self.levels[0].b, s, s),
                 Band::new(&mut self.q, s, s),
             );
-            par::for_rows(0..ny, nx, out, |rows, (mut r, mut r32, mut bq)| {
+            par::for_rows(0..ny, nx, out, move |rows, (mut r, mut r32, mut bq)| {
                 for j in rows {
                     for i in 0..nx {
                         let c = padded(nx, i, j);
@@ -571,7 +582,7 @@ impl Pressure {
                 Band::new(&mut self.r, s, s),
                 Band::new(&mut self.levels[0].b, s, s),
             );
-            par::for_rows(0..ny, nx, out, |rows, (mut xp, mut r, mut r32)| {
+            par::for_rows(0..ny, nx, out, move |rows, (mut xp, mut r, mut r32)| {
                 for j in rows {
                     for i in 0..nx {
                         let c = padded(nx, i, j);
@@ -599,8 +610,7 @@ impl Pressure {
             set_direction(&mut self.d, &self.levels[0].x, 0.0);
             while it < MAX_ITERATIONS {
                 it += 1;
-                self.op.apply(&self.d, &mut self.q);
-                let dq = dot(&self.d, &self.q, &mut self.partials);
+                let dq = self.op.apply_dot(&self.d, &mut self.q, &mut self.partials);
                 if dq <= 0.0 {
                     break;
                 }
@@ -619,7 +629,7 @@ impl Pressure {
             }
         }
         let xp = &self.xp;
-        par::for_rows(0..ny, nx, Band::new(p, 0, nx), |rows, mut p| {
+        par::for_rows(0..ny, nx, Band::new(p, 0, nx), move |rows, mut p| {
             for j in rows {
                 let row = padded(nx, 0, j);
                 p.slice_mut(j * nx..(j + 1) * nx)
@@ -671,7 +681,7 @@ fn set_direction(d: &mut [f64], z: &[f32], beta: f64) {
         0..par::chunks(n),
         par::CHUNK,
         Band::new(d, 0, par::CHUNK),
-        |ks, mut d| {
+        move |ks, mut d| {
             let r = par::chunk(n, ks.start).start..par::chunk(n, ks.end - 1).end;
             for (d, &z) in d.slice_mut(r.clone()).iter_mut().zip(&z[r]) {
                 *d = z as f64 + beta * *d;
@@ -704,7 +714,7 @@ fn update_solution(
         0..chunks,
         c,
         out,
-        |ks, (mut x, mut r, mut r32, mut part)| {
+        move |ks, (mut x, mut r, mut r32, mut part)| {
             for k in ks {
                 let at = par::chunk(n, k);
                 let (x, r, r32) = (

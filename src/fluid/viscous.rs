@@ -167,7 +167,7 @@ impl Viscous {
             Band::new(&mut self.du, 0, nx + 1),
             Band::new(&mut self.dv, 0, nx),
         );
-        par::for_rows(0..ny, 8 * nx, out, |rows, (mut du, mut dv)| {
+        par::for_rows(0..ny, 8 * nx, out, move |rows, (mut du, mut dv)| {
             for j in rows {
                 for i in 1..nx {
                     let r = 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);

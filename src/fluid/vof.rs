@@ -121,7 +121,9 @@ impl Vof {
             0..ny,
             nx,
             out,
-            |rows, (mut normal_x, mut normal_y, mut alpha)| {
+            move |rows, (mut normal_x, mut normal_y, mut alpha)| {
+                // locals, not loads through the closure (stores via a Band may alias those)
+                let (g, phi) = (*g, phi);
                 for j in rows {
                     let (jm, jp) = (j.saturating_sub(1), (j + 1).min(ny - 1));
                     for i in 0..nx {
@@ -246,7 +248,9 @@ impl Vof {
                 0..ny,
                 nx,
                 Band::new(&mut flux, 0, stride),
-                |rows, mut flux| {
+                move |rows, mut flux| {
+                    // locals, not loads through the closure (stores via a Band may alias those)
+                    let (g, phi, vel) = (*g, phi, vel);
                     for j in rows {
                         if along_x {
                             for i in 1..nx {
@@ -274,7 +278,9 @@ impl Vof {
             );
         }
         let (compress, fl) = (&self.compress, &flux);
-        par::for_rows(0..ny, nx, Band::new(phi, 0, nx), |rows, mut phi| {
+        par::for_rows(0..ny, nx, Band::new(phi, 0, nx), move |rows, mut phi| {
+            // locals, not loads through the closure (stores via a Band may alias those)
+            let (g, compress, fl, vel) = (*g, &compress[..], &fl[..], vel);
             for j in rows {
                 for i in 0..nx {
                     let (lo, hi) = if along_x {
@@ -312,7 +318,7 @@ impl Vof {
             0..g.ny,
             nx,
             Band::new(&mut self.compress, 0, nx),
-            |rows, mut cs| {
+            move |rows, mut cs| {
                 let cells = rows.start * nx..rows.end * nx;
                 for (c, &f) in cs.slice_mut(cells.clone()).iter_mut().zip(&phi_in[cells]) {
                     *c = if f > 0.5 { 1.0 } else { 0.0 };
