@@ -222,7 +222,7 @@ where
     (0..chunks)
         .into_par_iter()
         .with_min_len(chunks.div_ceil(threads()))
-        .map(|k| part(k))
+        .map(&part)
         .reduce(|| 0.0f64, f64::max)
 }
 

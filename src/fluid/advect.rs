@@ -268,11 +268,11 @@ impl Momentum {
             for j in rows {
                 let faces = g.u(0, j)..g.u(0, j) + nx + 1;
                 par::restrict(u.slice_mut(faces), |u| {
-                    for i in 1..nx {
+                    for (i, u) in u.iter_mut().enumerate().take(nx).skip(1) {
                         let (w, e) = (g.c(i - 1, j), g.c(i, j));
                         let m_after = 0.5 * (rho_a[w] + rho_a[e]);
-                        let out = (flux_a[e] - flux_a[w]) - (mass_a[e] - mass_a[w]) * u[i];
-                        u[i] -= out / m_after;
+                        let out = (flux_a[e] - flux_a[w]) - (mass_a[e] - mass_a[w]) * *u;
+                        *u -= out / m_after;
                     }
                 });
             }
@@ -485,11 +485,11 @@ impl Momentum {
             let (g, flux_a, mass_a, rho_a) = (*g, &flux_a[..], &mass_a[..], rho_a);
             for j in rows {
                 par::restrict(v.slice_mut(g.v(0, j)..g.v(0, j) + nx), |v| {
-                    for i in 0..nx {
+                    for (i, v) in v.iter_mut().enumerate() {
                         let (s, n) = (g.c(i, j - 1), g.c(i, j));
                         let m_after = 0.5 * (rho_a[s] + rho_a[n]);
-                        let out = (flux_a[n] - flux_a[s]) - (mass_a[n] - mass_a[s]) * v[i];
-                        v[i] -= out / m_after;
+                        let out = (flux_a[n] - flux_a[s]) - (mass_a[n] - mass_a[s]) * *v;
+                        *v -= out / m_after;
                     }
                 });
             }

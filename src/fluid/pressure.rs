@@ -144,12 +144,21 @@ impl Level {
     /// cells' neighbours are all zero, so their update is x = b / Σ a_f; the black update
     /// reads only red neighbours. No fill of x, and half a sweep's stencils saved.
     fn sweep_from_zero(&mut self) {
-        self.red_black(0, true);
+        self.red_black(0, true, None);
     }
 
     /// One red-black Gauss–Seidel sweep, colour `first` then the other.
     fn sweep(&mut self, first: usize) {
-        self.red_black(first, false);
+        self.red_black(first, false, None);
+    }
+
+    /// [`Self::sweep`], returning r·x with x as the sweep leaves it (CG's r·z, without a pass
+    /// of its own): summed per row as each row is finished, the rows added in order.
+    /// `partials`: at least ny entries.
+    fn sweep_dot(&mut self, first: usize, r: &[f64], partials: &mut [f64]) -> f64 {
+        let ny = self.ny;
+        self.red_black(first, false, Some((r, &mut partials[..ny])));
+        partials[..ny].iter().sum()
     }
 
     /// A red-black sweep (colour `first` from zero when `from_zero`) in one pass over
@@ -158,7 +167,7 @@ impl Level {
     /// first and last rows (whose neighbours lie in the next band) once every band is
     /// through. Each colour reads only the other, so this is the same arithmetic as two
     /// full colour passes, for any bands.
-    fn red_black(&mut self, first: usize, from_zero: bool) {
+    fn red_black(&mut self, first: usize, from_zero: bool, dot: Option<(&[f64], &mut [f64])>) {
         let mut bounds: [std::ops::Range<usize>; MAX_BANDS] = std::array::from_fn(|_| 0..0);
         let n = par::bands(0..self.ny, self.nx, &mut bounds);
         let second = 1 - first;
@@ -170,6 +179,21 @@ impl Level {
             inv: &self.inv_diag,
             nx: self.nx,
         };
+        let nx = self.nx;
+        let dot = dot.map(|(r, partials)| (r, Shared::new(partials)));
+        // r·x of row j, once both its colours are done (no band writes it any more)
+        let row_dot = |j: usize| {
+            if let Some((r, partials)) = dot {
+                let row = padded(nx, 0, j);
+                debug_assert!(row + nx <= rows.x.len() && j < partials.len());
+                // SAFETY: row j of x is finished and no thread writes it again in this
+                // sweep; partials[j] is row j's alone.
+                unsafe {
+                    let z = std::slice::from_raw_parts(rows.x.ptr().add(row), nx);
+                    *partials.ptr().add(j) = dot_chunk(&r[row..row + nx], z);
+                }
+            }
+        };
         // SAFETY (all three loops): a band writes the `first` cells of its own rows and the
         // `second` cells of its inner rows; it reads `second` cells only next to its
         // `first` ones (its own rows and the one row either side, which no other band
@@ -179,13 +203,14 @@ impl Level {
             for j in r.start..=r.end {
                 if j < r.end {
                     if from_zero {
-                        unsafe { rows.from_zero(j, first) };
+                        unsafe { rows.relax_from_zero(j, first) };
                     } else {
                         unsafe { rows.relax(j, first) };
                     }
                 }
                 if j > r.start + 1 && j < r.end {
                     unsafe { rows.relax(j - 1, second) };
+                    row_dot(j - 1);
                 }
             }
         };
@@ -197,8 +222,10 @@ impl Level {
         }
         for r in &bounds[..n] {
             unsafe { rows.relax(r.start, second) };
+            row_dot(r.start);
             if r.end - 1 > r.start {
                 unsafe { rows.relax(r.end - 1, second) };
+                row_dot(r.end - 1);
             }
         }
     }
@@ -253,7 +280,7 @@ impl Rows<'_> {
     /// # Safety
     /// As [`Self::relax`].
     #[inline(always)]
-    unsafe fn from_zero(&self, j: usize, colour: usize) {
+    unsafe fn relax_from_zero(&self, j: usize, colour: usize) {
         let row = padded(self.nx, 0, j);
         let x = self.x.ptr();
         let mut c = row + (j + colour) % 2;
@@ -462,8 +489,8 @@ impl Pressure {
     }
 
     /// z = M⁻¹ r: one V-cycle from zero, in f32; r is read from `levels[0].b` (its f32
-    /// copy, written with r) and z left in `levels[0].x`.
-    fn precondition(&mut self) {
+    /// copy, written with r) and z left in `levels[0].x`. Returns r·z.
+    fn precondition(&mut self) -> f64 {
         let nl = self.levels.len();
         for k in 0..nl - 1 {
             self.levels[k].sweep_from_zero();
@@ -518,10 +545,15 @@ impl Pressure {
                     }
                 }
             });
-            for _ in 0..SMOOTH {
+            for n in 0..SMOOTH {
+                if k == 0 && n + 1 == SMOOTH {
+                    return f.sweep_dot(1, &self.r, &mut self.partials);
+                }
                 f.sweep(1);
             }
         }
+        // one level only (never: levels go down to a few cells a side)
+        dot(&self.r, &self.levels[0].x, &mut self.partials)
     }
 
     /// Solves A p = rhs (rhs scaled by h² as in the module comment), starting from `p`.
@@ -605,8 +637,7 @@ impl Pressure {
         let target = (self.tolerance * norm_b).max(1e-15 * self.op.max_diag * pmax);
         let mut it = 0;
         if rr > target {
-            self.precondition();
-            let mut rz = dot(&self.r, &self.levels[0].x, &mut self.partials);
+            let mut rz = self.precondition();
             set_direction(&mut self.d, &self.levels[0].x, 0.0);
             while it < MAX_ITERATIONS {
                 it += 1;
@@ -621,8 +652,7 @@ impl Pressure {
                 if rr <= target {
                     break;
                 }
-                self.precondition();
-                let rz_new = dot(&self.r, &self.levels[0].x, &mut self.partials);
+                let rz_new = self.precondition();
                 let beta = rz_new / rz;
                 rz = rz_new;
                 set_direction(&mut self.d, &self.levels[0].x, beta);
