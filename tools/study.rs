@@ -481,6 +481,7 @@ fn study_skips() {
                 quiet: true,
                 progress: false,
                 live: None,
+                threads: Some(1),
             };
             let c = sieveflow::run::load(&opts).expect("case");
             let flag = std::sync::atomic::AtomicBool::new(false);
@@ -601,6 +602,8 @@ fn panel(
 }
 
 fn main() -> ExitCode {
+    // one thread, as the tables say (SIEVEFLOW_THREADS=N for more)
+    sieveflow::par::global_from_env();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut only: Option<String> = None;
     let mut fine = false;

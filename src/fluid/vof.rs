@@ -11,6 +11,7 @@
 
 use super::boundary::{Boundary, Face};
 use super::grid::Grid;
+use crate::par::{self, Band};
 use crate::scene::Side;
 
 /// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
@@ -111,29 +112,43 @@ impl Vof {
     /// Youngs' normal n = −∇φ (3×3 stencil, zero-gradient at walls) and α, mixed cells only.
     fn reconstruct(&mut self, g: &Grid, phi: &[f64]) {
         let (nx, ny) = (g.nx, g.ny);
-        for j in 0..ny {
-            let (jm, jp) = (j.saturating_sub(1), (j + 1).min(ny - 1));
-            for i in 0..nx {
-                let c = g.c(i, j);
-                let f = phi[c];
-                if f <= UNIFORM || f >= 1.0 - UNIFORM {
-                    continue;
+        let out = (
+            Band::new(&mut self.normal_x, 0, nx),
+            Band::new(&mut self.normal_y, 0, nx),
+            Band::new(&mut self.alpha, 0, nx),
+        );
+        par::for_rows(
+            0..ny,
+            nx,
+            out,
+            move |rows, (mut normal_x, mut normal_y, mut alpha)| {
+                // locals, not loads through the closure (stores via a Band may alias those)
+                let (g, phi) = (*g, phi);
+                for j in rows {
+                    let (jm, jp) = (j.saturating_sub(1), (j + 1).min(ny - 1));
+                    for i in 0..nx {
+                        let c = g.c(i, j);
+                        let f = phi[c];
+                        if f <= UNIFORM || f >= 1.0 - UNIFORM {
+                            continue;
+                        }
+                        let (im, ip) = (i.saturating_sub(1), (i + 1).min(nx - 1));
+                        let p = |a: usize, b: usize| phi[g.c(a, b)];
+                        let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm))
+                            - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
+                        let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp))
+                            - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
+                        let (mut mx, mut my) = (-gx, -gy);
+                        if mx.abs() + my.abs() < 1e-14 {
+                            (mx, my) = (0.0, 1.0); // flat: liquid below
+                        }
+                        normal_x[c] = mx;
+                        normal_y[c] = my;
+                        alpha[c] = line_constant(mx, my, f);
+                    }
                 }
-                let (im, ip) = (i.saturating_sub(1), (i + 1).min(nx - 1));
-                let p = |a: usize, b: usize| phi[g.c(a, b)];
-                let gx = (p(ip, jp) + 2.0 * p(ip, j) + p(ip, jm))
-                    - (p(im, jp) + 2.0 * p(im, j) + p(im, jm));
-                let gy = (p(ip, jp) + 2.0 * p(i, jp) + p(im, jp))
-                    - (p(ip, jm) + 2.0 * p(i, jm) + p(im, jm));
-                let (mut mx, mut my) = (-gx, -gy);
-                if mx.abs() + my.abs() < 1e-14 {
-                    (mx, my) = (0.0, 1.0); // flat: liquid below
-                }
-                self.normal_x[c] = mx;
-                self.normal_y[c] = my;
-                self.alpha[c] = line_constant(mx, my, f);
-            }
-        }
+            },
+        );
     }
 
     /// Liquid fraction (of h²) leaving `donor` through a face moving σ (signed, in cell
@@ -226,61 +241,84 @@ impl Vof {
         let face_solid = solids
             .as_ref()
             .map(|s| if along_x { s.u_face } else { s.v_face });
-        let open = |f: usize, flux: f64| match face_solid {
-            Some(a) => (1.0 - a[f]) * flux,
-            None => flux,
-        };
-        if along_x {
-            for j in 0..ny {
-                for i in 1..nx {
-                    let f = g.u(i, j);
-                    let sigma = vel[f] * k;
-                    let donor = if sigma > 0.0 {
-                        g.c(i - 1, j)
-                    } else {
-                        g.c(i, j)
-                    };
-                    self.flux_x[f] = open(f, self.face_flux(phi, donor, sigma, true));
-                }
-            }
+        // the faces' fluxes from φ, then φ from the fluxes: two row-parallel passes
+        let mut flux = std::mem::take(if along_x {
+            &mut self.flux_x
         } else {
-            for j in 1..ny {
-                for i in 0..nx {
-                    let f = g.v(i, j);
-                    let sigma = vel[f] * k;
-                    let donor = if sigma > 0.0 {
-                        g.c(i, j - 1)
-                    } else {
-                        g.c(i, j)
+            &mut self.flux_y
+        });
+        {
+            let (this, phi) = (&*self, &*phi);
+            let stride = if along_x { nx + 1 } else { nx };
+            par::for_rows(
+                0..ny,
+                nx,
+                Band::new(&mut flux, 0, stride),
+                move |rows, mut flux| {
+                    // locals, not loads through the closure (stores via a Band may alias those)
+                    let (g, phi, vel) = (*g, phi, vel);
+                    let open = |f: usize, flux: f64| match face_solid {
+                        Some(a) => (1.0 - a[f]) * flux,
+                        None => flux,
                     };
-                    self.flux_y[f] = open(f, self.face_flux(phi, donor, sigma, false));
-                }
-            }
+                    for j in rows {
+                        if along_x {
+                            for i in 1..nx {
+                                let f = g.u(i, j);
+                                let sigma = vel[f] * k;
+                                let donor = if sigma > 0.0 {
+                                    g.c(i - 1, j)
+                                } else {
+                                    g.c(i, j)
+                                };
+                                flux[f] = open(f, this.face_flux(phi, donor, sigma, true));
+                            }
+                        } else if j > 0 {
+                            for i in 0..nx {
+                                let f = g.v(i, j);
+                                let sigma = vel[f] * k;
+                                let donor = if sigma > 0.0 {
+                                    g.c(i, j - 1)
+                                } else {
+                                    g.c(i, j)
+                                };
+                                flux[f] = open(f, this.face_flux(phi, donor, sigma, false));
+                            }
+                        }
+                    }
+                },
+            );
         }
         // ψ ← ψ − (F₊ − F₋) + c (σ₊ − σ₋); ψ is φ itself where no solid cuts the grid
-        let flux = if along_x { &self.flux_x } else { &self.flux_y };
-        let faces = |i: usize, j: usize| {
-            if along_x {
-                (g.u(i, j), g.u(i + 1, j))
-            } else {
-                (g.v(i, j), g.v(i, j + 1))
-            }
-        };
         match solids {
             None => {
-                for j in 0..ny {
-                    for i in 0..nx {
-                        let (m, p) = faces(i, j);
-                        let c = g.c(i, j);
-                        phi[c] += -(flux[p] - flux[m]) + self.compress[c] * (vel[p] - vel[m]) * k;
+                let (compress, fl) = (&self.compress, &flux);
+                par::for_rows(0..ny, nx, Band::new(phi, 0, nx), move |rows, mut phi| {
+                    // locals, not loads through the closure (stores via a Band may alias those)
+                    let (g, compress, fl, vel) = (*g, &compress[..], &fl[..], vel);
+                    for j in rows {
+                        for i in 0..nx {
+                            let (lo, hi) = if along_x {
+                                (g.u(i, j), g.u(i + 1, j))
+                            } else {
+                                (g.v(i, j), g.v(i, j + 1))
+                            };
+                            let c = g.c(i, j);
+                            phi[c] += -(fl[hi] - fl[lo]) + compress[c] * (vel[hi] - vel[lo]) * k;
+                        }
                     }
-                }
+                });
             }
             Some(s) => {
+                // serial: one pass of a few operations per cell, and only with particles
                 let face_solid = if along_x { s.u_face } else { s.v_face };
                 for j in 0..ny {
                     for i in 0..nx {
-                        let (m, p) = faces(i, j);
+                        let (m, p) = if along_x {
+                            (g.u(i, j), g.u(i + 1, j))
+                        } else {
+                            (g.v(i, j), g.v(i, j + 1))
+                        };
                         let c = g.c(i, j);
                         let (a, am, ap) = (s.cell[c], face_solid[m], face_solid[p]);
                         // A covered cell takes only what crosses its open faces: its
@@ -301,6 +339,11 @@ impl Vof {
                 }
             }
         }
+        if along_x {
+            self.flux_x = flux;
+        } else {
+            self.flux_y = flux;
+        }
     }
 
     /// Advances φ over `dt` with the face velocities `u`, `v` (divergence-free); leaves
@@ -320,9 +363,18 @@ impl Vof {
         boundary: Option<&Boundary>,
         mut solids: Option<Solids>,
     ) {
-        for (c, &f) in self.compress.iter_mut().zip(phi.iter()) {
-            *c = if f > 0.5 { 1.0 } else { 0.0 };
-        }
+        let (nx, phi_in) = (g.nx, &*phi);
+        par::for_rows(
+            0..g.ny,
+            nx,
+            Band::new(&mut self.compress, 0, nx),
+            move |rows, mut cs| {
+                let cells = rows.start * nx..rows.end * nx;
+                for (c, &f) in cs.slice_mut(cells.clone()).iter_mut().zip(&phi_in[cells]) {
+                    *c = if f > 0.5 { 1.0 } else { 0.0 };
+                }
+            },
+        );
         (self.entered, self.left) = (0.0, 0.0);
         let x_first = self.x_first;
         let (first, second) = if x_first { (u, v) } else { (v, u) };
