@@ -42,7 +42,7 @@ struct Cli {
         default_missing_value = sieveflow::record::DEFAULT_LIVE_ADDR
     )]
     live: Option<String>,
-    /// Threads for this run's fluid and coupling step [default: one per core]; 1 runs the
+    /// Threads for this run's fluid step [default: one per core]; 1 runs the
     /// serial path. The results are the same bit for bit for any number.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
     threads: Option<u64>,

@@ -143,7 +143,7 @@ fn light_disks_float_at_their_archimedes_draft() {
             (mean - expected) / h,
             swing / h
         );
-        // measured −0.25 cells for all three (docs/validation.md): within ½ cell
+        // measured within 0.28 cells, the heave's own spread (docs/validation.md): ½ cell
         assert!(
             (mean - expected).abs() < 0.5 * h,
             "σ/ρ = {s}: centre {mean} vs {expected} (±½ cell = {})",
