@@ -281,3 +281,50 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
         "coasting loss: {starts:?}"
     );
 }
+
+#[test]
+fn liquid_volume_is_conserved_with_two_hundred_disks_carried_into_the_porous_wall() {
+    // fig3's dam break and porous wall, its four moving disks replaced by 200 of d = 0.02 m
+    // (2.6 cells at 128²) filling the column 0.01 m apart; to t = 0.35 s the surge carries
+    // them into the wall, crowding its cut cells.
+    let fig3 = std::fs::read_to_string(common::case_path("fig3")).unwrap();
+    let mut text = fig3[..fig3.find("[[particles]]\nkind = \"moving\"").unwrap()].to_string();
+    for a in 0..10 {
+        for b in 0..20 {
+            text += &format!(
+                "[[particles]]\nkind = \"moving\"\ndiameter = 0.02\ncenter = [{}, {}]\n",
+                0.015 + 0.03 * a as f64,
+                0.015 + 0.03 * b as f64
+            );
+        }
+    }
+    let loaded = common::load_text(&text, &["time.end=0.35"]);
+    let (sim, frames) = common::run(&loaded);
+    let v0 = frames[0].liquid_volume.unwrap();
+    let worst = frames
+        .iter()
+        .map(|f| (f.liquid_volume.unwrap() - v0).abs() / v0)
+        .fold(0.0, f64::max);
+    let fluid = sim.fluid.as_ref().unwrap();
+    let outside = fluid
+        .liquid_fraction()
+        .iter()
+        .zip(fluid.solid_fraction())
+        .filter(|(_, &a)| a < 1.0 - 1e-3)
+        .map(|(&f, _)| (-f).max(f - 1.0))
+        .fold(0.0, f64::max);
+    let at_wall = frames
+        .last()
+        .unwrap()
+        .particles
+        .iter()
+        .filter(|p| p.x > 0.5)
+        .count();
+    eprintln!("200 disks: liquid volume drift {worst:.2e}, φ outside [0, 1] by {outside:.1e}, {at_wall} disks past x = 0.5 m");
+    assert!(
+        at_wall >= 20,
+        "the surge should carry disks to the wall ({at_wall})"
+    );
+    assert!(worst < 1e-10, "liquid volume drift {worst:e}");
+    assert!(outside < 1e-9, "φ outside [0, 1] by {outside:e}");
+}
