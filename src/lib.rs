@@ -10,7 +10,9 @@ pub mod fluid; // Eqs. 1–3 on the grid
 pub mod particles; // the particle store, free motion, Eq. 7
 pub mod contact; // Eqs. 5–9: rapier or the DEM on the store
 pub mod coupling; // solid fraction, Eq. 4, rigid-velocity imposition
+pub mod feed; // particles added during a run: sizes, places, the schedule
 pub mod summary; // the summary JSON's records
+pub mod filtration; // capture, grade efficiency, flux and pressure drop of the filter
 pub mod output; // what a frame sink receives
 pub mod sim; // the coupled step
 pub mod record; // the MCAP recording

@@ -61,11 +61,17 @@ pub fn default_mcap_path(case: &Path) -> PathBuf {
 
 struct Collector {
     frames: Vec<Frame>,
+    /// `summary.particles`: keep each frame's particle list.
+    particles: bool,
 }
 
 impl FrameSink for Collector {
     fn frame(&mut self, _view: &View, frame: &Frame) {
-        self.frames.push(frame.clone());
+        let mut f = frame.clone();
+        if !self.particles {
+            f.particles = Vec::new();
+        }
+        self.frames.push(f);
     }
 }
 
@@ -132,7 +138,10 @@ pub fn execute(
     let threads = pool.current_num_threads();
     let started = Instant::now();
     let mut sim = pool.install(|| Simulation::new(case.scene.clone()));
-    let mut collector = Collector { frames: Vec::new() };
+    let mut collector = Collector {
+        frames: Vec::new(),
+        particles: case.scene.summary_particles,
+    };
     let mut progress = opts.progress.then(|| {
         let bar = indicatif::ProgressBar::new((case.scene.end_time * 1e6) as u64);
         bar.set_style(
@@ -171,6 +180,7 @@ pub fn execute(
         particles: sim.particle_info(),
         retention: sim.retention(),
         particles_left: sim.particles_left(),
+        filtration: sim.filtration(),
         frames: collector.frames,
     };
     recorder

@@ -23,6 +23,13 @@ pub struct Scene {
     pub contact: ContactParams,
     /// `None`: no grid at all.
     pub fluid: Option<FluidParams>,
+    /// Particles added during the run (`[[feeds]]`).
+    pub feeds: Vec<Feed>,
+    /// Where and how the filter is judged; present with feeds or a `[filter]` table.
+    pub filter: Option<Filter>,
+    /// Each summary frame lists the particles in the run (`summary.particles`; off by
+    /// default with feeds, so a long fed run keeps a readable summary).
+    pub summary_particles: bool,
 }
 
 impl Scene {
@@ -33,6 +40,98 @@ impl Scene {
             None => [true; 4],
         }
     }
+
+    /// The smallest disk the run can hold: the case file's and every feed's (the contact
+    /// models scale their tolerances by it).
+    pub fn smallest_diameter(&self) -> Option<f64> {
+        let d = self
+            .particles
+            .iter()
+            .map(|p| p.diameter)
+            .chain(self.feeds.iter().map(|f| f.diameter.range()[0]))
+            .fold(f64::INFINITY, f64::min);
+        d.is_finite().then_some(d)
+    }
+}
+
+/// A stream of moving particles added during the run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Feed {
+    /// New centres lie in this box, shrunk by the new disk's radius [m].
+    pub region: Rect,
+    /// Particles per second, inserted on the schedule start + (k + ½)/rate.
+    pub rate: f64,
+    /// [s]
+    pub start: f64,
+    /// [s]
+    pub stop: f64,
+    pub diameter: SizeDistribution,
+    /// σ [kg/m³]
+    pub density: f64,
+    pub velocity: FeedVelocity,
+    pub seed: u64,
+}
+
+impl Feed {
+    /// Particles the schedule has due by time `t`.
+    pub fn due(&self, t: f64) -> u64 {
+        let t = t.min(self.stop);
+        if t < self.start {
+            return 0;
+        }
+        ((t - self.start) * self.rate + 0.5).floor() as u64
+    }
+}
+
+/// The diameters a feed draws [m].
+#[derive(Debug, Clone, PartialEq)]
+pub enum SizeDistribution {
+    Fixed(f64),
+    Uniform { min: f64, max: f64 },
+    /// ln d normal about ln `median` with deviation `sigma`, truncated to [min, max].
+    LogNormal { median: f64, sigma: f64, min: f64, max: f64 },
+    /// One of `sizes`, with probabilities in proportion to `weights`.
+    Discrete { sizes: Vec<f64>, weights: Vec<f64> },
+}
+
+impl SizeDistribution {
+    /// The smallest and largest diameter it can give [m].
+    pub fn range(&self) -> [f64; 2] {
+        match self {
+            SizeDistribution::Fixed(d) => [*d, *d],
+            SizeDistribution::Uniform { min, max } | SizeDistribution::LogNormal { min, max, .. } => {
+                [*min, *max]
+            }
+            SizeDistribution::Discrete { sizes, .. } => [
+                sizes.iter().copied().fold(f64::INFINITY, f64::min),
+                sizes.iter().copied().fold(0.0, f64::max),
+            ],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FeedVelocity {
+    /// The fluid's velocity at the new centre (at rest without a fluid).
+    Fluid,
+    Given([f64; 2]),
+}
+
+/// How the filter is judged (`[filter]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Filter {
+    /// The filter plane [m]: the liquid flux is taken through it and the cake's extent
+    /// measured upstream from it.
+    pub x: f64,
+    /// The porous body's upstream and downstream faces [m]: the extremes of
+    /// x_anchor ∓ radius over the trapping particles (`x` for both without any).
+    pub inlet_x: f64,
+    pub outlet_x: f64,
+    /// Width of the bands beside the body whose mean piezometric pressures give the
+    /// pressure drop [m]: two mean trapping diameters.
+    pub band: f64,
+    /// Increasing edges of the grade-efficiency size bins [m].
+    pub bin_edges: Vec<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

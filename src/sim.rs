@@ -2,10 +2,12 @@
 
 use crate::contact::Bodies;
 use crate::coupling::Coupling;
+use crate::feed::Feeder;
+use crate::filtration::Tracker;
 use crate::fluid::Fluid;
 use crate::output::{FrameSink, View};
 use crate::scene::{Kind, Particle, Scene, Side, SPEED_LIMIT};
-use crate::summary::{Frame, LeftBySide, ParticleFrame, ParticleInfo, Retention};
+use crate::summary::{Filtration, Frame, LeftBySide, ParticleFrame, ParticleInfo, Retention};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Why a run stopped early.
@@ -32,6 +34,10 @@ pub struct Simulation {
     next_frame: u64,
     /// Particles found outside the box after a step, with the side they left by.
     leaving: Vec<(usize, Side)>,
+    /// The scene's feeds (`None` without any).
+    feeder: Option<Feeder>,
+    /// The filter's judge (`None` without a filter).
+    filter: Option<Tracker>,
 }
 
 impl Simulation {
@@ -50,7 +56,6 @@ impl Simulation {
             coupling = Some(c);
         }
         Simulation {
-            scene,
             bodies,
             fluid,
             coupling,
@@ -59,6 +64,9 @@ impl Simulation {
             last_dt: 0.0,
             next_frame: 0,
             leaving: Vec::new(),
+            feeder: (!scene.feeds.is_empty()).then(|| Feeder::new(&scene.feeds)),
+            filter: scene.filter.clone().map(Tracker::new),
+            scene,
         }
     }
 
@@ -206,7 +214,27 @@ impl Simulation {
         }
         self.steps += 1;
         self.last_dt = dt;
-        self.check()
+        if let (Some(filter), Some(bodies)) = (&mut self.filter, &self.bodies) {
+            filter.observe(&bodies.particles); // before the particles that left are removed
+        }
+        self.check()?;
+        self.feed();
+        Ok(())
+    }
+
+    /// Inserts every fed particle due by now (`feed`): each is placed clear of the disks
+    /// already in, those of this call included.
+    fn feed(&mut self) {
+        loop {
+            let Some(feeder) = &mut self.feeder else {
+                return;
+            };
+            let particles = self.bodies.as_ref().map(|b| &b.particles);
+            let Some(p) = feeder.next_due(self.t, particles, self.fluid.as_ref()) else {
+                return;
+            };
+            self.insert_particle(&p);
+        }
     }
 
     /// Stops a run that went unstable, naming what, where and when.
@@ -304,7 +332,24 @@ impl Simulation {
             liquid_out: fluid
                 .filter(|f| f.boundary().is_some())
                 .map(|f| f.liquid_out),
+            filtration: self.filter.as_ref().map(|f| {
+                let skipped = self.feeder.as_ref().map_or(0, Feeder::skipped);
+                f.frame(self.bodies.as_ref().map(|b| &b.particles), fluid, skipped)
+            }),
         }
+    }
+
+    /// The filter's geometry and its state now (`None` without a filter).
+    pub fn filtration(&self) -> Option<Filtration> {
+        let tracker = self.filter.as_ref()?;
+        let f = tracker.filter();
+        Some(Filtration {
+            x: f.x,
+            inlet_x: f.inlet_x,
+            outlet_x: f.outlet_x,
+            band: f.band,
+            at_end: self.frame().filtration?,
+        })
     }
 
     /// Sieving outcome: the porous body's upstream face is the smallest
@@ -380,6 +425,7 @@ impl Simulation {
     pub fn run(&mut self, sink: &mut dyn FrameSink, interrupt: &AtomicBool) -> Result<(), Stop> {
         let frames = self.frame_count();
         if self.next_frame == 0 {
+            self.feed(); // particles due at t = 0 are in the first frame
             // The initial state passed validation: record it, then judge it, so even a run
             // stopped at t = 0 (an absurd initial speed) leaves the frame it started from.
             let f = self.frame();

@@ -74,6 +74,82 @@ pub struct Frame {
     pub liquid_in: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub liquid_out: Option<f64>,
+    /// The filter at this time (present when the case has feeds or a `[filter]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filtration: Option<FiltrationFrame>,
+}
+
+/// The filter's state at one time. Counts are over the moving particles (fed and the case
+/// file's): fed = in_box + left, exactly.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FiltrationFrame {
+    /// Moving particles that entered the run so far (the case file's at t = 0 included).
+    pub fed: usize,
+    /// Feed particles that found no free place.
+    pub skipped: u64,
+    pub in_box: usize,
+    /// In the cake: touching a trapping particle directly or through a chain of contacts,
+    /// and not passed.
+    pub captured: usize,
+    /// Their centre went beyond the filter's downstream face (`outlet_x`) at some time.
+    pub passed: usize,
+    /// Removed through an open side, by side.
+    pub left: LeftBySide,
+    /// captured / (captured + passed); absent while both are 0.
+    pub capture_efficiency: Option<f64>,
+    pub grade_efficiency: Vec<GradeBin>,
+    /// Where the grade efficiency first rises through ½, interpolated between bin centres
+    /// [m]; absent when it never does.
+    pub d50: Option<f64>,
+    /// Liquid through the filter plane, downstream positive [m² s⁻¹ per unit depth].
+    pub liquid_flux: Option<f64>,
+    /// Mean piezometric pressure p − ρ_l g·x upstream minus downstream [Pa]; absent when
+    /// a band holds no liquid.
+    pub pressure_drop: Option<f64>,
+    pub cake: Cake,
+    /// The trapping particles' distance from their anchors [m].
+    pub trapping_displacement: Displacement,
+}
+
+/// One size bin of the grade efficiency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GradeBin {
+    pub d_min: f64,
+    pub d_max: f64,
+    /// captured + passed
+    pub reached: usize,
+    pub captured: usize,
+    /// captured / reached; absent while none reached the filter.
+    pub efficiency: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Cake {
+    pub count: usize,
+    /// Σ π d²/4 of the captured particles [m² per unit depth].
+    pub solid_area: f64,
+    /// How far the cake reaches upstream of the filter plane [m] (0 without a cake).
+    pub extent: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Displacement {
+    pub mean: f64,
+    pub max: f64,
+}
+
+/// The filter's geometry and its state at the end of the run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Filtration {
+    /// The filter plane [m].
+    pub x: f64,
+    /// The porous body's upstream and downstream faces [m].
+    pub inlet_x: f64,
+    pub outlet_x: f64,
+    /// Width of the pressure-drop bands [m].
+    pub band: f64,
+    #[serde(flatten)]
+    pub at_end: FiltrationFrame,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -104,6 +180,9 @@ pub struct Summary {
     /// Present when a side is open.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub particles_left: Option<LeftBySide>,
+    /// Present when the case has feeds or a `[filter]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filtration: Option<Filtration>,
     pub frames: Vec<Frame>,
 }
 

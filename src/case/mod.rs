@@ -4,6 +4,7 @@
 //! Every failure is a [`CaseError`] naming the file, the dotted key or the line, and what
 //! would be valid. Nothing here panics on any input (property-tested in tests/bad_input.rs).
 
+mod feeds;
 mod resolve;
 pub mod schema;
 

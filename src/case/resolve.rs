@@ -151,6 +151,8 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         Some(f) => Some(resolve_fluid(f, size, max_dt)?),
         None => None,
     };
+    let feeds = super::feeds::resolve_feeds(file, size, end_time)?;
+    let filter = super::feeds::resolve_filter(file.filter.as_ref(), size, &particles, &feeds)?;
     let c = &file.contact;
     let model = match c.model {
         schema::ContactModel::Rapier => ContactModel::Rapier(RapierParams {
@@ -165,7 +167,10 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
                 .unwrap_or_else(crate::contact::rapier::default_contact_frequency),
         }),
         schema::ContactModel::Dem => {
-            ContactModel::Dem(resolve_dem(c, size, gravity, max_dt, &particles)?)
+            // The rule is set by every disk the run can hold, fed ones too.
+            let mut all = particles.clone();
+            all.extend(super::feeds::extreme_particles(&feeds));
+            ContactModel::Dem(resolve_dem(c, size, gravity, max_dt, &all)?)
         }
     };
     Ok(Scene {
@@ -182,6 +187,9 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
             model,
         },
         fluid,
+        summary_particles: file.summary.particles.unwrap_or(feeds.is_empty()),
+        feeds,
+        filter,
     })
 }
 

@@ -23,6 +23,84 @@ pub struct CaseFile {
     pub fluid: Option<FluidSpec>,
     #[serde(default)]
     pub solver: SolverSpec,
+    #[serde(default)]
+    pub feeds: Vec<FeedSpec>,
+    #[serde(default)]
+    pub filter: Option<FilterSpec>,
+    #[serde(default)]
+    pub summary: SummarySpec,
+}
+
+/// `[[feeds]]`: a stream of moving particles.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedSpec {
+    pub region: BoxSpec,
+    pub rate: f64,
+    #[serde(default)]
+    pub start: f64,
+    /// Default: `time.end`.
+    #[serde(default)]
+    pub stop: Option<f64>,
+    pub diameter: DiameterSpec,
+    /// Default: `moving.density`.
+    #[serde(default)]
+    pub density: Option<f64>,
+    #[serde(default)]
+    pub velocity: Option<VelocitySpec>,
+    /// Default: the feed's index + 1.
+    #[serde(default)]
+    pub seed: Option<u64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum DiameterSpec {
+    Fixed(f64),
+    Table(DiameterTable),
+}
+
+/// Every key any distribution takes; `resolve` checks which belong together.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiameterTable {
+    pub distribution: Option<String>,
+    pub median: Option<f64>,
+    pub sigma: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub sizes: Option<Vec<f64>>,
+    pub weights: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum VelocitySpec {
+    Named(String),
+    Given([f64; 2]),
+}
+
+/// `[filter]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    pub x: Option<f64>,
+    pub size_bins: Option<SizeBinsSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum SizeBinsSpec {
+    Count(usize),
+    Edges(Vec<f64>),
+}
+
+/// `[summary]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SummarySpec {
+    /// List the particles in every frame (default: true without feeds, false with).
+    pub particles: Option<bool>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

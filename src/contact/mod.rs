@@ -70,9 +70,22 @@ impl Bodies {
         let (contact, size, gravity) = (&scene.contact, scene.size, scene.gravity);
         let walls = scene.particle_walls();
         let mut store = Particles::new(particles);
+        // The smallest disk the run can hold, fed ones included (1 m with none at all).
+        let length_unit = particles
+            .iter()
+            .map(|p| p.diameter)
+            .chain(scene.smallest_diameter())
+            .fold(f64::INFINITY, f64::min);
+        let length_unit = if length_unit.is_finite() { length_unit } else { 1.0 };
         let engine: Box<dyn Engine> = match &contact.model {
             ContactModel::Rapier(r) => Box::new(rapier::Rapier::new(
-                &store, contact, r, size, walls, gravity,
+                &store,
+                contact,
+                r,
+                size,
+                walls,
+                gravity,
+                length_unit,
             )),
             ContactModel::Dem(d) => Box::new(dem::Dem::new(&mut store, *d, size, walls)),
         };

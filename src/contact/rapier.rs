@@ -79,18 +79,13 @@ impl Rapier {
         size: [f64; 2],
         walls: [bool; 4],
         gravity: [f64; 2],
+        length_unit: f64,
     ) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = match params.spring {
             SpringIntegrator::Exact => Vector::ZERO,
             SpringIntegrator::RapierJoint => Vector::new(gravity[0], gravity[1]),
         };
-        let min_d = particles
-            .all_props()
-            .iter()
-            .map(|p| p.diameter)
-            .fold(f64::INFINITY, f64::min);
-        let length_unit = if min_d.is_finite() { min_d } else { 1.0 };
         let ip = &mut world.integration_parameters;
         // rapier's tolerances scale with length_unit: slop 0.005, prediction 0.02 of a disk.
         ip.length_unit = length_unit;
