@@ -32,6 +32,22 @@ pub struct Metrics {
     /// Liquid in and out through the sides since t = 0 [m²] (a side that is not a wall).
     pub liquid_in: Option<f64>,
     pub liquid_out: Option<f64>,
+    /// The filter (a case with feeds or a `[filter]`; the summary's `filtration`).
+    pub fed: Option<u32>,
+    pub skipped: Option<u32>,
+    pub in_box: Option<u32>,
+    pub captured: Option<u32>,
+    pub passed: Option<u32>,
+    pub capture_efficiency: Option<f64>,
+    /// Cut size [m].
+    pub d50: Option<f64>,
+    /// Through the filter plane [m²/s].
+    pub liquid_flux: Option<f64>,
+    /// Across the filter [Pa].
+    pub pressure_drop: Option<f64>,
+    /// Captured solid area [m²] and the cake's upstream extent [m].
+    pub cake_solid_area: Option<f64>,
+    pub cake_extent: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, foxglove::Encode)]
@@ -62,6 +78,7 @@ pub fn metrics(view: &View, frame: &Frame, v0: Option<f64>) -> Metrics {
         (Some(v), Some(v0)) if v0 != 0.0 => Some((v - v0) / v0),
         _ => None,
     };
+    let filtration = frame.filtration.as_ref();
     let store = view.particles;
     let particles = frame
         .particles
@@ -98,6 +115,17 @@ pub fn metrics(view: &View, frame: &Frame, v0: Option<f64>) -> Metrics {
         max_liquid_speed: frame.max_liquid_speed,
         liquid_in: frame.liquid_in,
         liquid_out: frame.liquid_out,
+        fed: filtration.map(|f| f.fed as u32),
+        skipped: filtration.map(|f| f.skipped as u32),
+        in_box: filtration.map(|f| f.in_box as u32),
+        captured: filtration.map(|f| f.captured as u32),
+        passed: filtration.map(|f| f.passed as u32),
+        capture_efficiency: filtration.and_then(|f| f.capture_efficiency),
+        d50: filtration.and_then(|f| f.d50),
+        liquid_flux: filtration.and_then(|f| f.liquid_flux),
+        pressure_drop: filtration.and_then(|f| f.pressure_drop),
+        cake_solid_area: filtration.map(|f| f.cake.solid_area),
+        cake_extent: filtration.map(|f| f.cake.extent),
     }
 }
 
@@ -129,6 +157,28 @@ pub mod decoded {
         pub liquid_in: Option<f64>,
         #[prost(double, optional, tag = "11")]
         pub liquid_out: Option<f64>,
+        #[prost(uint32, optional, tag = "12")]
+        pub fed: Option<u32>,
+        #[prost(uint32, optional, tag = "13")]
+        pub skipped: Option<u32>,
+        #[prost(uint32, optional, tag = "14")]
+        pub in_box: Option<u32>,
+        #[prost(uint32, optional, tag = "15")]
+        pub captured: Option<u32>,
+        #[prost(uint32, optional, tag = "16")]
+        pub passed: Option<u32>,
+        #[prost(double, optional, tag = "17")]
+        pub capture_efficiency: Option<f64>,
+        #[prost(double, optional, tag = "18")]
+        pub d50: Option<f64>,
+        #[prost(double, optional, tag = "19")]
+        pub liquid_flux: Option<f64>,
+        #[prost(double, optional, tag = "20")]
+        pub pressure_drop: Option<f64>,
+        #[prost(double, optional, tag = "21")]
+        pub cake_solid_area: Option<f64>,
+        #[prost(double, optional, tag = "22")]
+        pub cake_extent: Option<f64>,
     }
 
     #[derive(Clone, PartialEq, prost::Message)]
@@ -202,6 +252,17 @@ mod tests {
             max_liquid_speed: f(1.5),
             liquid_in: f(0.25),
             liquid_out: f(0.125),
+            fed: fluid.then_some(12),
+            skipped: fluid.then_some(0), // an explicit zero count must survive too
+            in_box: fluid.then_some(9),
+            captured: fluid.then_some(5),
+            passed: fluid.then_some(2),
+            capture_efficiency: f(5.0 / 7.0),
+            d50: f(0.012),
+            liquid_flux: f(0.015),
+            pressure_drop: f(420.0),
+            cake_solid_area: f(1.5e-3),
+            cake_extent: f(0.03),
         }
     }
 
@@ -220,6 +281,18 @@ mod tests {
             assert_eq!(d.max_speed, m.max_speed);
             assert_eq!(d.max_liquid_speed, m.max_liquid_speed);
             assert_eq!((d.liquid_in, d.liquid_out), (m.liquid_in, m.liquid_out));
+            assert_eq!(
+                (d.fed, d.skipped, d.in_box, d.captured, d.passed),
+                (m.fed, m.skipped, m.in_box, m.captured, m.passed)
+            );
+            assert_eq!(
+                (d.capture_efficiency, d.d50, d.liquid_flux, d.pressure_drop),
+                (m.capture_efficiency, m.d50, m.liquid_flux, m.pressure_drop)
+            );
+            assert_eq!(
+                (d.cake_solid_area, d.cake_extent),
+                (m.cake_solid_area, m.cake_extent)
+            );
             let (p, q) = (&d.particles[0], &m.particles[0]);
             assert_eq!(
                 (p.id, p.kind.as_str(), p.x, p.y, p.vx, p.angle),
@@ -274,6 +347,17 @@ mod tests {
                 ("max_liquid_speed", Type::Double, true),
                 ("liquid_in", Type::Double, true),
                 ("liquid_out", Type::Double, true),
+                ("fed", Type::Uint32, true),
+                ("skipped", Type::Uint32, true),
+                ("in_box", Type::Uint32, true),
+                ("captured", Type::Uint32, true),
+                ("passed", Type::Uint32, true),
+                ("capture_efficiency", Type::Double, true),
+                ("d50", Type::Double, true),
+                ("liquid_flux", Type::Double, true),
+                ("pressure_drop", Type::Double, true),
+                ("cake_solid_area", Type::Double, true),
+                ("cake_extent", Type::Double, true),
             ],
         );
         check(
