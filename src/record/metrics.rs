@@ -70,6 +70,8 @@ pub struct ParticleMetrics {
     /// Eq. 4 fluid force [N/m] (when the case has a fluid).
     pub fx: Option<f64>,
     pub fy: Option<f64>,
+    /// [m] (fed particles are not in the case file).
+    pub diameter: f64,
 }
 
 /// The metrics of `frame`; `v0` is the first frame's liquid volume.
@@ -100,6 +102,7 @@ pub fn metrics(view: &View, frame: &Frame, v0: Option<f64>) -> Metrics {
                 displacement: d.map(|d| d[0].hypot(d[1])),
                 fx: p.fx,
                 fy: p.fy,
+                diameter: spec.diameter,
             }
         })
         .collect();
@@ -209,6 +212,8 @@ pub mod decoded {
         pub fx: Option<f64>,
         #[prost(double, optional, tag = "13")]
         pub fy: Option<f64>,
+        #[prost(double, tag = "14")]
+        pub diameter: f64,
     }
 
     /// Decodes one `/metrics` message.
@@ -248,6 +253,7 @@ mod tests {
                 displacement: Some(0.1),
                 fx: f(0.0), // an explicit zero must survive as Some(0.0)
                 fy: f(-3.0),
+                diameter: 0.1,
             }],
             max_liquid_speed: f(1.5),
             liquid_in: f(0.25),
@@ -299,8 +305,8 @@ mod tests {
                 (q.id, q.kind.as_str(), q.x, q.y, q.vx, q.angle)
             );
             assert_eq!(
-                (p.dx, p.dy, p.displacement, p.fx, p.fy),
-                (q.dx, q.dy, q.displacement, q.fx, q.fy)
+                (p.dx, p.dy, p.displacement, p.fx, p.fy, p.diameter),
+                (q.dx, q.dy, q.displacement, q.fx, q.fy, q.diameter)
             );
         }
     }
@@ -376,6 +382,7 @@ mod tests {
                 ("displacement", Type::Double, true),
                 ("fx", Type::Double, true),
                 ("fy", Type::Double, true),
+                ("diameter", Type::Double, false),
             ],
         );
     }
