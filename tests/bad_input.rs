@@ -288,6 +288,142 @@ fn non_finite_or_non_positive_numbers_are_rejected() {
     );
 }
 
+/// `BASE` with a feed and a filter: `feed` is the `[[feeds]]` table's body, `filter` the
+/// `[filter]` table's.
+fn with_feed(feed: &str, filter: &str) -> String {
+    format!("{BASE}\n[[feeds]]\n{feed}\n\n[filter]\n{filter}\n")
+}
+
+const FEED: &str = r#"region = { min = [0.05, 0.05], max = [0.4, 0.4] }
+rate = 100.0
+start = 0.0
+stop = 0.01
+diameter = { sizes = [0.02, 0.04], weights = [1.0, 2.0] }
+density = 1100.0"#;
+
+fn feed_with(from: &str, to: &str) -> String {
+    assert_eq!(FEED.matches(from).count(), 1, "`{from}` must occur once");
+    FEED.replace(from, to)
+}
+
+#[test]
+fn a_valid_feed_runs() {
+    let o = run("feed_control", Some(&with_feed(FEED, "size_bins = 4")), &[]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+}
+
+#[test]
+fn bad_feeds_and_filters_are_rejected() {
+    let region = "region = { min = [0.05, 0.05], max = [0.4, 0.4] }";
+    let cases: &[(&str, String, &str, &[&str])] = &[
+        (
+            "feed_region_outside",
+            feed_with(region, "region = { min = [0.05, 0.05], max = [1.5, 0.4] }"),
+            "",
+            &["feeds[0].region: must be a box inside [0, 1] x [0, 1]"],
+        ),
+        (
+            "feed_region_small",
+            feed_with(region, "region = { min = [0.05, 0.05], max = [0.08, 0.4] }"),
+            "",
+            &["feeds[0].region: ", "largest fed diameter, 0.04 m"],
+        ),
+        (
+            "feed_rate_zero",
+            feed_with("rate = 100.0", "rate = 0.0"),
+            "",
+            &["feeds[0].rate: must be a finite number > 0 (got 0)"],
+        ),
+        (
+            "feed_rate_negative",
+            feed_with("rate = 100.0", "rate = -3.0"),
+            "",
+            &["feeds[0].rate: must be a finite number > 0 (got -3)"],
+        ),
+        (
+            "feed_stop_before_start",
+            feed_with("start = 0.0", "start = 0.02"),
+            "",
+            &["feeds[0].stop: must be later than start = 0.02 s"],
+        ),
+        (
+            "feed_unknown_distribution",
+            feed_with(
+                "diameter = { sizes = [0.02, 0.04], weights = [1.0, 2.0] }",
+                "diameter = { distribution = \"normal\", median = 0.02, sigma = 0.3 }",
+            ),
+            "",
+            &["feeds[0].diameter.distribution: unknown distribution \"normal\"", "\"lognormal\""],
+        ),
+        (
+            "feed_weights_count",
+            feed_with("weights = [1.0, 2.0]", "weights = [1.0]"),
+            "",
+            &["feeds[0].diameter.weights: must give one weight per size: 1 weights for 2 sizes"],
+        ),
+        (
+            "feed_weight_zero",
+            feed_with("weights = [1.0, 2.0]", "weights = [1.0, 0.0]"),
+            "",
+            &["feeds[0].diameter.weights[1]: must be a finite number > 0"],
+        ),
+        (
+            "feed_size_negative",
+            feed_with("sizes = [0.02, 0.04]", "sizes = [-0.02, 0.04]"),
+            "",
+            &["feeds[0].diameter.sizes[0]: must be a finite number > 0"],
+        ),
+        (
+            "feed_diameter_zero",
+            feed_with(
+                "diameter = { sizes = [0.02, 0.04], weights = [1.0, 2.0] }",
+                "diameter = 0.0",
+            ),
+            "",
+            &["feeds[0].diameter: must be a finite number > 0"],
+        ),
+        (
+            "feed_lognormal_no_sigma",
+            feed_with(
+                "diameter = { sizes = [0.02, 0.04], weights = [1.0, 2.0] }",
+                "diameter = { distribution = \"lognormal\", median = 0.02 }",
+            ),
+            "",
+            &["feeds[0].diameter.sigma: is required"],
+        ),
+        (
+            "feed_uniform_reversed",
+            feed_with(
+                "diameter = { sizes = [0.02, 0.04], weights = [1.0, 2.0] }",
+                "diameter = { distribution = \"uniform\", min = 0.04, max = 0.02 }",
+            ),
+            "",
+            &["feeds[0].diameter.max: must exceed min = 0.04 m"],
+        ),
+        (
+            "filter_edges_not_increasing",
+            FEED.to_string(),
+            "size_bins = [0.01, 0.03, 0.02]",
+            &["filter.size_bins[2]: bin edges must increase"],
+        ),
+        (
+            "filter_no_bins",
+            FEED.to_string(),
+            "size_bins = 0",
+            &["filter.size_bins: must be a count in 1..=1000"],
+        ),
+        (
+            "filter_x_outside",
+            FEED.to_string(),
+            "x = 2.0",
+            &["filter.x: must lie inside the box"],
+        ),
+    ];
+    for (name, feed, filter, needles) in cases {
+        rejects(name, Some(&with_feed(feed, filter)), &[], needles);
+    }
+}
+
 #[test]
 fn negative_damping_is_rejected() {
     let t = edit("damping_ratio = 0.5", "damping = -2.0");
@@ -537,6 +673,14 @@ const KEYS: &[&str] = &[
     "fluid.cells",
     "fluid.liquid.density",
     "fluid.cfl",
+    "feeds",
+    "feeds[0].rate",
+    "feeds[0].region",
+    "feeds[0].diameter",
+    "feeds[0].diameter.sizes",
+    "filter.size_bins",
+    "filter.x",
+    "summary.particles",
     "domain",
     "time",
     "nosuch.key",

@@ -158,6 +158,18 @@ impl Rapier {
             let a = p.acceleration(gravity, particles.fluid_force(slot));
             let end = p.free_motion(particles.state(slot), a, dt);
             let b = &mut self.world.bodies[handle];
+            if let Some(t) = p.tether {
+                // Over a step, a tethered disk answers an impulse J as backward Euler on
+                // Eq. 7 does: Δv = J/(m + c Δt + k Δt²). rapier's contact solver sees
+                // that mass, so a contact cannot shove a stiff tether as if it were free
+                // (docs/method.md, "Contacts on a tethered disk").
+                let s = t.spring;
+                let tether_mass = s.damping * dt + s.stiffness * dt * dt;
+                b.set_additional_mass_properties(
+                    MassProperties::new(Vector::ZERO, tether_mass, 0.0),
+                    false,
+                );
+            }
             let start = Vector::new(end.x - end.vx * dt, end.y - end.vy * dt);
             b.set_position(Pose::new(start, end.angle - end.omega * dt), false);
             b.set_linvel(Vector::new(end.vx, end.vy), false);
