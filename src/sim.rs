@@ -268,10 +268,13 @@ impl Simulation {
                     self.t, s.x, s.y
                 )));
             }
-            // Wholly outside: through an open side it leaves the run, through a wall the
-            // contact model failed.
+            // A disk reaching an open side leaves the run there (as an outlet deletes what
+            // touches it: the side's zero-gradient velocity must not meet a rigid one); one
+            // wholly beyond a wall means the contact model failed.
+            let reaching = [s.y <= r, s.y >= h - r, s.x <= r, s.x >= w - r];
             let beyond = [s.y < -r, s.y > h + r, s.x < -r, s.x > w + r];
-            if let Some(k) = (0..4).find(|&k| beyond[k]) {
+            let out = |k: usize| if particle_walls[k] { beyond[k] } else { reaching[k] };
+            if let Some(k) = (0..4).find(|&k| out(k)) {
                 if particle_walls[k] {
                     return Err(Stop::Failed(format!(
                         "particle {i} left the box: centre ({:.6}, {:.6}) m at t = {:.6} s",

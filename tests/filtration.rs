@@ -1,0 +1,247 @@
+//! Continuous filtration (src/feed.rs, src/filtration.rs): the feed's accounting and
+//! reproducibility, a rigid sieve that holds every particle larger than its gaps and
+//! passes the small ones, a flexible sieve whose cut size d50 grows as its springs soften,
+//! and a pressure drop that rises as the cake grows. The sieve is one column of trapping
+//! disks (d = 16 mm, gaps of 8 mm between them and to the floor) across a channel whose
+//! liquid enters at 0.15 m/s on the left and leaves into a reservoir on the right; the
+//! column reaches above the highest level the liquid takes.
+
+mod common;
+
+use serde_json::Value;
+use sieveflow::summary::{FiltrationFrame, Frame};
+use std::collections::BTreeSet;
+
+/// The sieve's gap [m].
+const GAP: f64 = 0.008;
+
+/// The channel and the column; `feeds` and `filter` are appended TOML, `stiffness` and
+/// `density` the trapping disks' k [N/m per unit depth] and σ [kg/m³].
+fn sieve(stiffness: f64, density: f64, end: f64, feeds: &str) -> String {
+    let mut s = format!(
+        r#"title = "a sieve across a channel"
+[domain]
+size = [0.4, 0.2]
+gravity = [0.0, -9.81]
+[time]
+end = {end}
+output_interval = 0.05
+[fluid]
+cells = [160, 80]
+walls = "no-slip"
+liquid = {{ density = 1000.0, viscosity = 1.0e-3 }}
+gas = {{ density = 1.0, viscosity = 1.8e-5 }}
+[[fluid.liquid_boxes]]
+min = [0.0, 0.0]
+max = [0.4, 0.12]
+[fluid.boundaries]
+left = {{ kind = "inflow", velocity = 0.15, span = [0.0, 0.12] }}
+right = {{ kind = "open", level = 0.12 }}
+top = {{ kind = "open" }}
+[trapping]
+diameter = 0.016
+density = {density}
+stiffness = {stiffness:e}
+damping_ratio = 0.7071068
+rest_length = 0.0
+initial_sag = {sag}
+[solver]
+rapier_contact_frequency = 300.0
+{feeds}
+"#,
+        sag = density != 1000.0,
+    );
+    // Centres 24 mm apart from 16 mm up: 8 mm gaps, and 8 mm to the floor.
+    for k in 0..8 {
+        let y = 0.016 + 0.024 * k as f64;
+        s += &format!("[[particles]]\nkind = \"trapping\"\ncenter = [0.25, {y}]\n");
+    }
+    s
+}
+
+/// Small ones first (a dilute feed, 3 mm < half the gap), then larger than the gap (12 mm).
+const SMALL_THEN_LARGE: &str = r#"
+[[feeds]]
+region = { min = [0.02, 0.01], max = [0.12, 0.11] }
+rate = 15.0
+stop = 1.2
+diameter = 0.003
+density = 1000.0
+seed = 3
+[[feeds]]
+region = { min = [0.10, 0.01], max = [0.20, 0.11] }
+rate = 10.0
+start = 2.0
+stop = 3.0
+diameter = 0.012
+density = 1000.0
+seed = 4
+[filter]
+size_bins = [0.002, 0.004, 0.008, 0.016]
+"#;
+
+fn filtration(f: &Frame) -> &FiltrationFrame {
+    f.filtration.as_ref().expect("every frame has the filter")
+}
+
+#[test]
+fn a_rigid_sieve_holds_what_is_larger_than_its_gaps_and_passes_the_small() {
+    let loaded = common::load_text(&sieve(1e7, 1200.0, 4.5, SMALL_THEN_LARGE), &[]);
+    let (sim, frames) = common::run(&loaded);
+    let info = sim.particle_info();
+    let end = filtration(frames.last().unwrap());
+    let bins = &end.grade_efficiency;
+    let (small, large) = (&bins[0], &bins[2]);
+    let fed = |d: f64| info.iter().filter(|p| p.diameter == d).count();
+    let (small_fed, large_fed) = (fed(0.003), fed(0.012));
+    println!(
+        "rigid sieve: small fed {small_fed}, passed {}; large fed {large_fed}, reached {}, captured {}; \
+         pressure drop {:.0} Pa",
+        small.reached - small.captured,
+        large.reached,
+        large.captured,
+        end.pressure_drop.unwrap()
+    );
+    assert_eq!((small_fed, large_fed), (18, 10), "the schedule: 15/s for 1.2 s, 10/s for 1 s");
+    // Larger than the largest gap: none passes, and the test is not vacuous.
+    assert_eq!(large.captured, large.reached, "a large particle passed");
+    assert!(large.reached >= 8, "only {} of 10 large ones reached the sieve", large.reached);
+    // Smaller than half the gap, fed alone: at least 90 % pass.
+    let passed = small.reached - small.captured;
+    assert!(
+        passed as f64 >= 0.9 * small_fed as f64,
+        "{passed} of {small_fed} small ones passed"
+    );
+    assert_eq!(bins[1].reached, 0, "no size between the two");
+    // The cake raises the pressure drop at the same inflow: compare the clean sieve (the
+    // small ones passing, t in [1.5, 2.5) s) with the last 0.5 s (the large ones held).
+    let mean = |t0: f64, t1: f64| {
+        let v: Vec<f64> = frames
+            .iter()
+            .filter(|f| f.t >= t0 && f.t < t1)
+            .filter_map(|f| filtration(f).pressure_drop)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (clean, caked) = (mean(1.5, 2.5), mean(4.0, 4.6));
+    println!(
+        "pressure drop: clean {clean:.0} Pa, with {} captured {caked:.0} Pa",
+        end.captured
+    );
+    assert!(clean > 0.0, "the clean sieve's pressure drop {clean} Pa");
+    assert!(
+        caked > 2.0 * clean,
+        "the cake of {} particles raised the pressure drop from {clean:.0} to {caked:.0} Pa only",
+        end.captured
+    );
+}
+
+#[test]
+fn a_flexible_sieve_passes_more_of_the_near_gap_sizes() {
+    // 30 particles of 6 to 12 mm, the same feed for each stiffness; neutrally buoyant
+    // trapping disks, so a soft spring does not sag.
+    let feed = r#"
+[[feeds]]
+region = { min = [0.08, 0.01], max = [0.20, 0.17] }
+rate = 10.0
+stop = 3.0
+diameter = { sizes = [0.006, 0.007, 0.008, 0.009, 0.010, 0.011, 0.012] }
+density = 1000.0
+seed = 7
+[filter]
+size_bins = [0.0055, 0.0075, 0.0095, 0.0115, 0.0125]
+"#;
+    let (mut d50, mut near_gap) = (Vec::new(), Vec::new());
+    for k in [1e7, 1.5e4, 6e3] {
+        let loaded = common::load_text(&sieve(k, 1000.0, 5.0, feed), &[]);
+        let (_, frames) = common::run(&loaded);
+        let end = filtration(frames.last().unwrap());
+        let reached: Vec<(usize, usize)> = end
+            .grade_efficiency
+            .iter()
+            .map(|b| (b.captured, b.reached))
+            .collect();
+        println!(
+            "k = {k:e} N/m²: d50 = {:?} m, (captured, reached) per bin {reached:?}, largest displacement {:.2} mm",
+            end.d50,
+            end.trapping_displacement.max * 1e3
+        );
+        // Below ½ in every bin: the cut lies above the fed sizes.
+        let below = end
+            .grade_efficiency
+            .iter()
+            .all(|b| b.efficiency.is_none_or(|e| e < 0.5));
+        d50.push(match end.d50 {
+            Some(d) => d,
+            None if below => f64::INFINITY,
+            None => panic!("k = {k:e}: no d50, though some bin holds half"),
+        });
+        // The bin of 8 and 9 mm, about the gap.
+        near_gap.push(end.grade_efficiency[1].efficiency.unwrap());
+    }
+    // The rigid sieve cuts at its gap, within one bin (2 mm); softer springs let larger
+    // particles through.
+    assert!((d50[0] - GAP).abs() < 0.002, "rigid d50 {} m, gap {GAP} m", d50[0]);
+    assert!(
+        d50[0] < d50[1] && d50[1] < d50[2],
+        "d50 {d50:?} m does not grow as k falls (1e7, 1.5e4, 6e3 N/m²)"
+    );
+    assert!(
+        near_gap[0] > near_gap[1] && near_gap[1] >= near_gap[2],
+        "the near-gap bin's efficiency {near_gap:?} does not fall with k"
+    );
+}
+
+/// A short run of cases/filter_channel.toml, its frames as JSON (the summary's text).
+fn channel(sets: &[&str]) -> (Vec<Frame>, Vec<Value>) {
+    let mut all = vec!["time.end=1.5", "summary.particles=true"];
+    all.extend_from_slice(sets);
+    let (_, frames) = common::run(&common::load("filter_channel", &all));
+    let json = frames
+        .iter()
+        .map(|f| serde_json::to_value(f).unwrap())
+        .collect();
+    (frames, json)
+}
+
+#[test]
+fn every_fed_particle_is_accounted_for_and_a_seed_gives_the_same_feed() {
+    let (frames, json) = channel(&[]);
+    let mut fed_ever = BTreeSet::new();
+    let trapping = 11;
+    for f in &frames {
+        let x = filtration(f);
+        let left = x.left.bottom + x.left.top + x.left.left + x.left.right;
+        assert_eq!(x.fed, x.in_box + left, "t = {}: fed = in box + left", f.t);
+        assert!(x.captured + x.passed <= x.fed, "t = {}", f.t);
+        // The frame lists exactly the particles in the box.
+        let moving: Vec<usize> = f.particles.iter().map(|p| p.id).filter(|&id| id >= trapping).collect();
+        assert_eq!(moving.len(), x.in_box, "t = {}", f.t);
+        fed_ever.extend(moving);
+        // Fed on schedule, 20 per second from t = 0: n due by t is ⌊20 t + ½⌋.
+        assert_eq!(
+            x.fed as u64 + x.skipped,
+            (20.0 * f.t + 0.5).floor() as u64,
+            "t = {}",
+            f.t
+        );
+    }
+    let last = filtration(frames.last().unwrap());
+    assert_eq!(last.fed, 30);
+    assert_eq!(fed_ever.len(), last.fed, "every id appears in some frame");
+    // The same seed: the same frames, bit for bit (serde_json writes shortest round-trip
+    // floats). Another seed: another feed.
+    let (_, again) = channel(&[]);
+    assert_eq!(json, again, "the same seed gave another run");
+    let (other, _) = channel(&["feeds[0].seed=2"]);
+    let sizes = |frames: &[Frame]| -> Vec<u64> {
+        frames
+            .last()
+            .unwrap()
+            .particles
+            .iter()
+            .map(|p| (p.x * 1e9) as u64)
+            .collect()
+    };
+    assert_ne!(sizes(&frames), sizes(&other), "seed 2 gave the same places");
+}
