@@ -1,15 +1,26 @@
-//! sieveflow-picture: PNG pictures from a sieveflow MCAP recording (docs/foxglove.md).
+//! sieveflow-picture: PNG pictures from a sieveflow MCAP recording or summary
+//! (docs/foxglove.md).
 //!
 //! - `snapshot`: the box at given times, styled like the paper's figures: liquid shaded from
-//!   the `/fluid/liquid_fraction` grid with its φ = 0.5 contour, trapping particles grey with
-//!   their anchors black, moving particles red, the box outlined.
+//!   the `/fluid/liquid_fraction` grid with its φ = 0.5 contour, the box outlined, and every
+//!   particle of `/metrics` (fed ones included) at its recorded diameter: trapping particles
+//!   grey with their springs and anchors black, moving particles red, or, when they come in
+//!   more than one size, coloured by diameter on a viridis ramp over the recording's range of
+//!   moving diameters, with a colour bar in mm.
+//! - `filtration`: the filter of a run with feeds, in four panels: (a) the grade efficiency
+//!   at the end against the bins' centre diameter, with the particles that reached the
+//!   filter per bin as bars and d50 dashed; (b) fed, in the box, captured and passed over
+//!   time; (c) the liquid flux through the filter plane; (d) the pressure drop across the
+//!   filter. From the summary JSON, or from the recording's `/metrics` (no grade efficiency
+//!   there).
 //! - `oscillator`: a trapping particle's displacement against the analytical damped free
 //!   oscillation, with the parameters taken from the case stored in the recording.
 //! - `sweep`: a sweep's results.csv (`sieveflow sweep`): a metric against an axis, one line
 //!   per value of another axis.
 //!
-//! Everything is read back from the file: particle positions from `/metrics`, diameters,
-//! anchors and spring constants from the `sieveflow.case` metadata record.
+//! Everything is read back from the files: particle positions and diameters from
+//! `/metrics`, anchors and spring constants from the `sieveflow.case` metadata record, the
+//! filter from the summary's `filtration` blocks.
 
 use clap::{Parser, Subcommand};
 use foxglove::messages::Grid;
@@ -19,7 +30,7 @@ use prost::Message;
 use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded::{self, Metrics};
-use sieveflow::scene::{Kind, Scene, Side, SideCondition};
+use sieveflow::scene::{Kind, Particle, Scene, Side, SideCondition};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -28,7 +39,7 @@ use std::process::ExitCode;
 #[command(
     name = "sieveflow-picture",
     version,
-    about = "PNG pictures from a sieveflow MCAP recording"
+    about = "PNG pictures from a sieveflow MCAP recording or summary"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -65,6 +76,21 @@ enum Command {
         #[arg(long, default_value_t = 900)]
         width: u32,
         #[arg(long, default_value_t = 700)]
+        height: u32,
+    },
+    /// The filter: grade efficiency at the end, counts, liquid flux and pressure drop over
+    /// time, in four panels.
+    Filtration {
+        /// The run's summary (.json, `sieveflow --summary`), or its recording (.mcap: the
+        /// counts, flux and pressure drop of /metrics; the grade efficiency is only in the
+        /// summary).
+        input: PathBuf,
+        /// Output .png [default: beside the input, <stem>_filtration.png].
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        #[arg(long, default_value_t = 1200)]
+        width: u32,
+        #[arg(long, default_value_t = 900)]
         height: u32,
     },
     /// A sweep's results.csv: a metric (--y) against an axis (--x), one line per value of
@@ -113,6 +139,12 @@ fn main() -> ExitCode {
             width,
             height,
         } => oscillator(&mcap, particle, out.as_deref(), (width, height)),
+        Command::Filtration {
+            input,
+            out,
+            width,
+            height,
+        } => filtration(&input, out.as_deref(), (width, height)),
         Command::Sweep {
             csv,
             x,
@@ -224,6 +256,7 @@ fn snapshot(mcap: &Path, times: &[f64], out: Option<&Path>, width: u32) -> Resul
     if is_file && times.len() > 1 {
         return Err("--out FILE.png takes one --time; give a directory for several".into());
     }
+    let scale = DiameterScale::of(&rec.metrics);
     let mut written = Vec::new();
     for &t in times {
         if !t.is_finite() || t < 0.0 {
@@ -253,7 +286,7 @@ fn snapshot(mcap: &Path, times: &[f64], out: Option<&Path>, width: u32) -> Resul
             }
             None => default_out(mcap, &time_tag(t)),
         };
-        draw_snapshot(&path, &rec.scene, frame_t, m, grid, width)?;
+        draw_snapshot(&path, &rec.scene, frame_t, m, grid, width, scale)?;
         if grid.is_none() && rec.scene.fluid.is_some() {
             eprintln!("note: no {} at t = {frame_t:.6} s", grid::LIQUID.topic);
         }
@@ -339,22 +372,25 @@ fn draw_snapshot(
     m: &Metrics,
     liquid: Option<&Grid>,
     width: u32,
+    scale: Option<DiameterScale>,
 ) -> Result<()> {
     let [w, h] = scene.size;
     let margin = 0.03 * w.max(h);
     let (label_x, label_y, caption) = (45u32, 60u32, 40u32);
-    let plot_w = width.saturating_sub(label_y + 20).max(100);
+    // room on the right for the colour bar
+    let right = if scale.is_some() { 95 } else { 20 };
+    let plot_w = width.saturating_sub(label_y + right).max(100);
     let plot_h = ((plot_w as f64) * (h + 2.0 * margin) / (w + 2.0 * margin)).round() as u32;
     let height = plot_h + label_x + caption + 10;
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     let e = draw_err(path);
     root.fill(&WHITE).map_err(&e)?;
+    // centred between the margins
+    let caption = format!("{}   t = {t:.3} s", scene.title);
+    let font = fitted_font(&root, &caption, 17, width.saturating_sub(right + 10));
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}   t = {t:.3} s", scene.title),
-            ("sans-serif", 17).into_font(),
-        )
-        .margin_right(20)
+        .caption(&caption, font)
+        .margin_right(right)
         .margin_top(10)
         .x_label_area_size(label_x)
         .y_label_area_size(label_y)
@@ -453,12 +489,17 @@ fn draw_snapshot(
             .map_err(&e)?;
     }
 
-    // Springs under the disks, then the disks, then the anchors on top.
+    // Springs under the disks, then the disks, then the anchors on top. Every particle of
+    // /metrics is drawn (fed ones are not in the case file); springs and anchors only for the
+    // case file's trapping particles.
+    let spec_of = |p: &decoded::ParticleMetrics| scene.particles.get(p.id as usize);
+    let anchor_of = |p: &decoded::ParticleMetrics| {
+        spec_of(p)
+            .filter(|s| s.kind == Kind::Trapping && p.kind == "trapping")
+            .and_then(|s| s.anchor())
+    };
     for p in &m.particles {
-        let Some(spec) = scene.particles.get(p.id as usize) else {
-            continue;
-        };
-        if let Some([ax, ay]) = spec.anchor() {
+        if let Some([ax, ay]) = anchor_of(p) {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(ax, ay), (p.x, p.y)],
@@ -468,14 +509,8 @@ fn draw_snapshot(
         }
     }
     for p in &m.particles {
-        let Some(spec) = scene.particles.get(p.id as usize) else {
-            continue;
-        };
-        let fill = match spec.kind {
-            Kind::Trapping => TRAPPING_GREY,
-            Kind::Moving => MOVING_RED,
-        };
-        let outline = disk(p.x, p.y, spec.radius());
+        let (fill, r) = particle_look(p, spec_of(p), scale);
+        let outline = disk(p.x, p.y, r);
         chart
             .draw_series(std::iter::once(Polygon::new(
                 outline.clone(),
@@ -500,8 +535,109 @@ fn draw_snapshot(
                 .map_err(&e)?;
         }
     }
+    if let Some(scale) = scale {
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        draw_colour_bar(&root, scale, (xs.end + 18, ys.start + 10), ys.len() as i32).map_err(&e)?;
+    }
     root.present().map_err(&e)?;
     Ok(())
+}
+
+/// The moving particles' colours: their diameter on a viridis ramp over the range of moving
+/// diameters in the whole recording (so every snapshot of a run uses the same scale).
+#[derive(Clone, Copy, Debug)]
+struct DiameterScale {
+    /// [m]
+    min: f64,
+    max: f64,
+}
+
+impl DiameterScale {
+    /// `None` when the moving particles of the recording all have one size (or there are
+    /// none): they are drawn red.
+    fn of(metrics: &[(u64, Metrics)]) -> Option<Self> {
+        let (min, max) = metrics
+            .iter()
+            .flat_map(|(_, m)| &m.particles)
+            .filter(|p| p.kind == "moving" && p.diameter > 0.0)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.diameter), b.max(p.diameter))
+            });
+        (max > min * (1.0 + 1e-9)).then_some(Self { min, max })
+    }
+
+    fn colour(&self, d: f64) -> RGBColor {
+        let s = ((d - self.min) / (self.max - self.min)).clamp(0.0, 1.0);
+        ViridisRGB::get_color_normalized(s, 0.0, 1.0)
+    }
+}
+
+/// A particle's fill and radius [m]: the diameter /metrics recorded (the case file's for a
+/// recording without one), trapping grey, moving red or coloured by diameter.
+fn particle_look(
+    p: &decoded::ParticleMetrics,
+    spec: Option<&Particle>,
+    scale: Option<DiameterScale>,
+) -> (RGBColor, f64) {
+    let d = if p.diameter > 0.0 {
+        p.diameter
+    } else {
+        spec.map_or(0.0, |s| s.diameter)
+    };
+    let fill = match (p.kind.as_str(), scale) {
+        ("trapping", _) => TRAPPING_GREY,
+        (_, Some(scale)) => scale.colour(d),
+        _ => MOVING_RED,
+    };
+    (fill, 0.5 * d)
+}
+
+/// A vertical colour bar with its top-left corner at `at` [pixels], at most `room` pixels
+/// tall: the diameter scale in mm, labelled at both ends and in the middle.
+fn draw_colour_bar(root: &Area, scale: DiameterScale, at: (i32, i32), room: i32) -> DrawResult {
+    let (x0, y0) = (at.0, at.1 + 22);
+    let (bw, bh) = (14, (room - 40).clamp(40, 180));
+    let font = ("sans-serif", 13).into_font();
+    root.draw(&Text::new("d [mm]", (x0 - 4, at.1), font.clone()))?;
+    for k in 0..bh {
+        // top: the largest diameter
+        let s = 1.0 - k as f64 / (bh - 1) as f64;
+        let c = scale.colour(scale.min + s * (scale.max - scale.min));
+        root.draw(&Rectangle::new(
+            [(x0, y0 + k), (x0 + bw, y0 + k + 1)],
+            c.filled(),
+        ))?;
+    }
+    root.draw(&Rectangle::new(
+        [(x0, y0), (x0 + bw, y0 + bh)],
+        BLACK.stroke_width(1),
+    ))?;
+    for s in [0.0, 0.5, 1.0] {
+        let y = y0 + ((1.0 - s) * (bh - 1) as f64).round() as i32;
+        let d_mm = 1e3 * (scale.min + s * (scale.max - scale.min));
+        root.draw(&PathElement::new(
+            vec![(x0 + bw, y), (x0 + bw + 4, y)],
+            BLACK,
+        ))?;
+        root.draw(&Text::new(
+            format!("{d_mm:.1}"),
+            (x0 + bw + 7, y - 6),
+            font.clone(),
+        ))?;
+    }
+    Ok(())
+}
+
+/// An axis label: [`sig4`] without trailing zeros.
+fn tick(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let s = sig4(x);
+    if s.contains('e') || !s.contains('.') {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// `x` with four significant digits, without an exponent in the usual range.
@@ -887,4 +1023,453 @@ fn sweep(
         .map_err(&e)?;
     root.present().map_err(&e)?;
     Ok(vec![path.clone()])
+}
+
+/// One size bin of the grade efficiency at the end of the run.
+#[derive(Clone, Copy, Debug)]
+struct SizeBin {
+    /// [m]
+    d_min: f64,
+    d_max: f64,
+    reached: u64,
+    efficiency: Option<f64>,
+}
+
+/// The filter at one frame.
+#[derive(Clone, Copy, Debug)]
+struct FilterPoint {
+    t: f64,
+    fed: f64,
+    in_box: f64,
+    captured: f64,
+    passed: f64,
+    liquid_flux: Option<f64>,
+    pressure_drop: Option<f64>,
+}
+
+/// What the filtration panels draw, from a summary or a recording.
+struct FilterRun {
+    title: String,
+    /// At the end of the run; the summary only.
+    grade: Option<Vec<SizeBin>>,
+    /// At the end of the run [m].
+    d50: Option<f64>,
+    capture_efficiency: Option<f64>,
+    frames: Vec<FilterPoint>,
+}
+
+fn filter_from_summary(path: &Path) -> Result<FilterRun> {
+    use serde_json::Value;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let v: Value = serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a summary (JSON): {e}", path.display()))?;
+    let f = v
+        .get("filtration")
+        .filter(|f| f.is_object())
+        .ok_or_else(|| {
+            format!(
+                "{}: no `filtration` block in the summary (the run had no [[feeds]] and no \
+             [filter]), so there is no filter to draw",
+                path.display()
+            )
+        })?;
+    let num = |o: &Value, k: &str| o.get(k).and_then(Value::as_f64);
+    let mut grade = Vec::new();
+    for (k, b) in f
+        .get("grade_efficiency")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let (Some(d_min), Some(d_max)) = (num(b, "d_min"), num(b, "d_max")) else {
+            return Err(format!(
+                "{}: filtration.grade_efficiency[{k}] has no d_min / d_max",
+                path.display()
+            ));
+        };
+        grade.push(SizeBin {
+            d_min,
+            d_max,
+            reached: b.get("reached").and_then(Value::as_u64).unwrap_or(0),
+            efficiency: num(b, "efficiency"),
+        });
+    }
+    let frames = v
+        .get("frames")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .filter_map(|fr| {
+            let g = fr.get("filtration")?;
+            let count = |k: &str| num(g, k).unwrap_or(0.0);
+            Some(FilterPoint {
+                t: num(fr, "t")?,
+                fed: count("fed"),
+                in_box: count("in_box"),
+                captured: count("captured"),
+                passed: count("passed"),
+                liquid_flux: num(g, "liquid_flux"),
+                pressure_drop: num(g, "pressure_drop"),
+            })
+        })
+        .collect();
+    Ok(FilterRun {
+        title: v
+            .get("title")
+            .and_then(Value::as_str)
+            .unwrap_or_default()
+            .to_string(),
+        grade: Some(grade),
+        d50: num(f, "d50"),
+        capture_efficiency: num(f, "capture_efficiency"),
+        frames,
+    })
+}
+
+fn filter_from_recording(path: &Path) -> Result<FilterRun> {
+    let rec = read_recording(path)?;
+    let frames: Vec<FilterPoint> = rec
+        .metrics
+        .iter()
+        .filter_map(|(_, m)| {
+            Some(FilterPoint {
+                t: m.t,
+                fed: m.fed? as f64,
+                in_box: m.in_box.unwrap_or(0) as f64,
+                captured: m.captured.unwrap_or(0) as f64,
+                passed: m.passed.unwrap_or(0) as f64,
+                liquid_flux: m.liquid_flux,
+                pressure_drop: m.pressure_drop,
+            })
+        })
+        .collect();
+    if frames.is_empty() {
+        return Err(format!(
+            "{}: /metrics has no filter fields (fed, captured, passed, …): the run had no \
+             [[feeds]] and no [filter]",
+            path.display()
+        ));
+    }
+    let last = rec.metrics.iter().rev().find(|(_, m)| m.fed.is_some());
+    Ok(FilterRun {
+        title: rec.scene.title.clone(),
+        grade: None,
+        d50: last.and_then(|(_, m)| m.d50),
+        capture_efficiency: last.and_then(|(_, m)| m.capture_efficiency),
+        frames,
+    })
+}
+
+fn filtration(input: &Path, out: Option<&Path>, size: (u32, u32)) -> Result<Vec<PathBuf>> {
+    let mcap = input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    let run = if mcap {
+        filter_from_recording(input)?
+    } else {
+        filter_from_summary(input)?
+    };
+    if run.frames.is_empty() {
+        eprintln!(
+            "note: {}: no frame has a filtration block; only the end is drawn",
+            input.display()
+        );
+    }
+    let path = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_out(input, "filtration"));
+    let root = BitMapBackend::new(&path, size).into_drawing_area();
+    let e = draw_err(&path);
+    root.fill(&WHITE).map_err(&e)?;
+    let title = if run.title.is_empty() {
+        "the filter".to_string()
+    } else {
+        run.title.clone()
+    };
+    let font = fitted_font(&root, &title, 17, size.0.saturating_sub(20));
+    let root = root.titled(&title, font).map_err(&e)?;
+    let panels = root.split_evenly((2, 2));
+    let t_end = run.frames.last().map_or(0.0, |f| f.t);
+    draw_grade(&panels[0], &run, t_end).map_err(&e)?;
+    draw_counts(&panels[1], &run.frames, t_end).map_err(&e)?;
+    let series = |get: fn(&FilterPoint) -> Option<f64>| -> Vec<(f64, f64)> {
+        run.frames
+            .iter()
+            .filter_map(|f| Some((f.t, get(f)?)))
+            .filter(|p| p.1.is_finite())
+            .collect()
+    };
+    draw_over_time(
+        &panels[2],
+        "(c) liquid flux through the filter plane",
+        "q [m² s⁻¹ per unit depth]",
+        &series(|f| f.liquid_flux),
+        t_end,
+        PALETTE[0],
+    )
+    .map_err(&e)?;
+    draw_over_time(
+        &panels[3],
+        "(d) pressure drop across the filter",
+        "Δp [Pa]",
+        &series(|f| f.pressure_drop),
+        t_end,
+        PALETTE[1],
+    )
+    .map_err(&e)?;
+    root.present().map_err(&e)?;
+    Ok(vec![path.clone()])
+}
+
+/// The font of `text` at `size` points, smaller when it would be wider than `width` pixels.
+fn fitted_font(area: &Area, text: &str, size: u32, width: u32) -> FontDesc<'static> {
+    let mut pt = size;
+    while pt > 9 {
+        let style = ("sans-serif", pt).into_text_style(area);
+        match area.estimate_text_size(text, &style) {
+            Ok((w, _)) if w > width => pt -= 1,
+            _ => break,
+        }
+    }
+    ("sans-serif", pt).into_font()
+}
+
+/// Lines of text in the middle of a panel, under its caption.
+fn draw_note(area: &Area, caption: &str, lines: &[String]) -> DrawResult {
+    let area = area.titled(caption, ("sans-serif", 15))?;
+    let (w, h) = area.dim_in_pixel();
+    let style = ("sans-serif", 14)
+        .into_font()
+        .color(&RGBColor(90, 90, 90))
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+    for (k, line) in lines.iter().enumerate() {
+        let y = h as i32 / 2 + 20 * k as i32 - 10 * lines.len() as i32;
+        area.draw(&Text::new(line.as_str(), (w as i32 / 2, y), style.clone()))?;
+    }
+    Ok(())
+}
+
+const BAR_GREY: RGBColor = RGBColor(200, 200, 200);
+
+fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
+    let caption = format!("(a) grade efficiency at the end (t = {} s)", tick(t_end));
+    let ends = |label: &str| {
+        let mut lines = vec![label.to_string()];
+        if let Some(c) = run.capture_efficiency {
+            lines.push(format!("capture efficiency at the end: {c:.3}"));
+        }
+        if let Some(d) = run.d50 {
+            lines.push(format!("d50 at the end: {:.2} mm", 1e3 * d));
+        }
+        lines
+    };
+    let bins = match &run.grade {
+        None => {
+            return draw_note(
+                area,
+                &caption,
+                &ends("the grade efficiency is in the run's summary (--summary FILE) only"),
+            )
+        }
+        Some(b) if b.is_empty() => return draw_note(area, &caption, &ends("no size bins")),
+        Some(b) => b,
+    };
+    let mm = |d: f64| 1e3 * d;
+    let (x0, x1) = (mm(bins[0].d_min), mm(bins[bins.len() - 1].d_max));
+    let (x0, x1) = if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 - 0.5, x0 + 0.5)
+    };
+    let most = bins.iter().map(|b| b.reached).max().unwrap_or(0).max(1) as f64;
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(15)
+        .caption(caption, ("sans-serif", 15))
+        .x_label_area_size(38)
+        .y_label_area_size(55)
+        .right_y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, 0.0..1.1)?
+        .set_secondary_coord(x0..x1, 0.0..most * 1.6);
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .x_desc("particle diameter, bin centre [mm]")
+        .y_desc("captured / reached")
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("reached the filter [particles]")
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()?;
+    let reached: Vec<&SizeBin> = bins.iter().filter(|b| b.reached > 0).collect();
+    chart
+        .draw_secondary_series(reached.iter().map(|b| {
+            let gap = 0.06 * (b.d_max - b.d_min);
+            Rectangle::new(
+                [
+                    (mm(b.d_min + gap), 0.0),
+                    (mm(b.d_max - gap), b.reached as f64),
+                ],
+                BAR_GREY.filled(),
+            )
+        }))?
+        .label("reached (right axis)")
+        .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], BAR_GREY.filled()));
+    chart.draw_secondary_series(reached.iter().map(|b| {
+        EmptyElement::at((mm(0.5 * (b.d_min + b.d_max)), b.reached as f64))
+            + Text::new(
+                b.reached.to_string(),
+                (-4, -16),
+                ("sans-serif", 12).into_font(),
+            )
+    }))?;
+    let points: Vec<(f64, f64)> = reached
+        .iter()
+        .filter_map(|b| Some((mm(0.5 * (b.d_min + b.d_max)), b.efficiency?)))
+        .collect();
+    let colour = PALETTE[0];
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().copied(),
+            colour.stroke_width(2),
+        ))?
+        .label("grade efficiency")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+    if let Some(d50) = run.d50.map(mm).filter(|d| (x0..=x1).contains(d)) {
+        let red = PALETTE[1];
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(d50, 0.0), (d50, 1.1)],
+                8,
+                5,
+                red.stroke_width(2),
+            ))?
+            .label(format!("d50 = {d50:.2} mm"))
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (8, 0)], red.stroke_width(2))
+                    + PathElement::new(vec![(12, 0), (20, 0)], red.stroke_width(2))
+            });
+    }
+    if points.is_empty() {
+        let style = ("sans-serif", 14)
+            .into_font()
+            .color(&RGBColor(90, 90, 90))
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+        chart.plotting_area().draw(&Text::new(
+            "no particle reached the filter",
+            (0.5 * (x0 + x1), 0.55),
+            style,
+        ))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
+}
+
+fn draw_counts(area: &Area, frames: &[FilterPoint], t_end: f64) -> DrawResult {
+    let top = frames
+        .iter()
+        .map(|f| f.fed.max(f.in_box).max(f.captured).max(f.passed))
+        .fold(1.0, f64::max);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(25)
+        .caption("(b) moving particles", ("sans-serif", 15))
+        .x_label_area_size(38)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..t_end.max(1e-9), 0.0..top * 1.08)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .x_desc("t [s]")
+        .y_desc("particles")
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()?;
+    // in the box dashed: it lies on fed until particles leave through an open side
+    let curves: [(&str, fn(&FilterPoint) -> f64, RGBColor, bool); 4] = [
+        ("fed", |f| f.fed, PALETTE[0], false),
+        ("in the box", |f| f.in_box, PALETTE[4], true),
+        ("captured", |f| f.captured, PALETTE[2], false),
+        ("passed", |f| f.passed, PALETTE[1], false),
+    ];
+    for (label, get, colour, dashed) in curves {
+        let points = frames.iter().map(move |f| (f.t, get(f)));
+        let anno = if dashed {
+            chart.draw_series(DashedLineSeries::new(points, 9, 6, colour.stroke_width(2)))?
+        } else {
+            chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+        };
+        anno.label(label).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+        });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
+}
+
+fn draw_over_time(
+    area: &Area,
+    caption: &str,
+    y_desc: &str,
+    points: &[(f64, f64)],
+    t_end: f64,
+    colour: RGBColor,
+) -> DrawResult {
+    if points.is_empty() {
+        return draw_note(area, caption, &["not recorded".to_string()]);
+    }
+    let (lo, hi) = points
+        .iter()
+        .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let pad = if hi > lo { 0.08 * (hi - lo) } else { 1.0 };
+    let lo = if lo < 0.0 { lo - pad } else { 0.0 };
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(25)
+        .caption(caption, ("sans-serif", 15))
+        .x_label_area_size(38)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t_end.max(1e-9), lo..hi + pad)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .x_desc("t [s]")
+        .y_desc(y_desc)
+        .y_label_formatter(&|v| tick(*v))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        points.iter().copied(),
+        colour.stroke_width(2),
+    ))?;
+    Ok(())
 }
