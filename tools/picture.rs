@@ -1255,6 +1255,9 @@ fn draw_note(area: &Area, caption: &str, lines: &[String]) -> DrawResult {
 }
 
 const BAR_GREY: RGBColor = RGBColor(200, 200, 200);
+/// The efficiency axis reaches above 1 to leave the legend a band clear of the curve; the
+/// bars (secondary axis) stay in the lower half.
+const EFFICIENCY_TOP: f64 = 1.45;
 
 fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
     let caption = format!("(a) grade efficiency at the end (t = {} s)", tick(t_end));
@@ -1294,20 +1297,27 @@ fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
         .x_label_area_size(38)
         .y_label_area_size(55)
         .right_y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, 0.0..1.1)?
-        .set_secondary_coord(x0..x1, 0.0..most * 1.6);
+        .build_cartesian_2d(x0..x1, 0.0..EFFICIENCY_TOP)?
+        .set_secondary_coord(x0..x1, 0.0..most * 2.1);
     chart
         .configure_mesh()
         .light_line_style(RGBColor(235, 235, 235))
         .x_desc("particle diameter, bin centre [mm]")
         .y_desc("captured / reached")
+        .y_label_formatter(&|v| if *v <= 1.0 + 1e-9 { tick(*v) } else { String::new() })
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
     chart
         .configure_secondary_axes()
         .y_desc("reached the filter [particles]")
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| {
+            if (v - v.round()).abs() < 1e-6 && *v <= most {
+                format!("{v:.0}")
+            } else {
+                String::new()
+            }
+        })
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
@@ -1350,7 +1360,7 @@ fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
         let red = PALETTE[1];
         chart
             .draw_series(DashedLineSeries::new(
-                [(d50, 0.0), (d50, 1.1)],
+                [(d50, 0.0), (d50, 1.0)],
                 8,
                 5,
                 red.stroke_width(2),
@@ -1372,7 +1382,7 @@ fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
             ));
         chart.plotting_area().draw(&Text::new(
             "no particle reached the filter",
-            (0.5 * (x0 + x1), 0.55),
+            (0.5 * (x0 + x1), 0.5),
             style,
         ))?;
     }
