@@ -1304,7 +1304,13 @@ fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
         .light_line_style(RGBColor(235, 235, 235))
         .x_desc("particle diameter, bin centre [mm]")
         .y_desc("captured / reached")
-        .y_label_formatter(&|v| if *v <= 1.0 + 1e-9 { tick(*v) } else { String::new() })
+        .y_label_formatter(&|v| {
+            if *v <= 1.0 + 1e-9 {
+                tick(*v)
+            } else {
+                String::new()
+            }
+        })
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
@@ -1418,7 +1424,8 @@ fn draw_counts(area: &Area, frames: &[FilterPoint], t_end: f64) -> DrawResult {
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
     // in the box dashed: it lies on fed until particles leave through an open side
-    let curves: [(&str, fn(&FilterPoint) -> f64, RGBColor, bool); 4] = [
+    type Curve = (&'static str, fn(&FilterPoint) -> f64, RGBColor, bool);
+    let curves: [Curve; 4] = [
         ("fed", |f| f.fed, PALETTE[0], false),
         ("in the box", |f| f.in_box, PALETTE[4], true),
         ("captured", |f| f.captured, PALETTE[2], false),
