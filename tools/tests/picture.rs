@@ -1,15 +1,19 @@
 //! The picture tool (`sieveflow-picture`) on recordings: a snapshot of synthetic fluid
-//! grids, read back pixel by pixel, and the oscillator's plot against its analytical
-//! solution. Here, in the tools' package, because cargo hands a test only its own
+//! grids, read back pixel by pixel, the oscillator's plot against its analytical solution,
+//! and on a short run of the filter case: the filtration panels and a snapshot with fed
+//! particles. Here, in the tools' package, because cargo hands a test only its own
 //! package's binaries (`CARGO_BIN_EXE_…`).
 
 #[path = "../../tests/common/mod.rs"]
 mod common;
 
+use plotters::prelude::ViridisRGB;
+use sieveflow::record::metrics::{self, decoded};
 use sieveflow::run::{self, RunOptions};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
+use std::sync::OnceLock;
 
 const PICTURE: &str = env!("CARGO_BIN_EXE_sieveflow-picture");
 
@@ -174,4 +178,247 @@ fn picture_tool_plots_a_sweep_table() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no column `stiffness`"));
+}
+
+/// cases/filter_channel.toml to t = 1 s with the feed placed just upstream of the filter
+/// (40 particles per second), so particles reach it and some are captured: (recording,
+/// summary), run once for the tests that need it (about 6 s).
+fn filter_run() -> &'static (PathBuf, PathBuf) {
+    static RUN: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = common::scratch("filter_run");
+        let (mcap, summary) = (dir.join("fc.mcap"), dir.join("fc.json"));
+        let opts = RunOptions {
+            case: common::case_path("filter_channel"),
+            out: Some(mcap.clone()),
+            summary: Some(summary.clone()),
+            sets: [
+                "time.end=1.0",
+                "feeds[0].region.min=[0.33, 0.02]",
+                "feeds[0].region.max=[0.41, 0.13]",
+                "feeds[0].rate=40.0",
+            ]
+            .map(String::from)
+            .to_vec(),
+            quiet: true,
+            ..RunOptions::default()
+        };
+        let loaded = run::load(&opts).unwrap_or_else(|e| panic!("{e:?}"));
+        run::execute(&opts, loaded, &AtomicBool::new(false)).unwrap_or_else(|e| panic!("{e:?}"));
+        (mcap, summary)
+    })
+}
+
+/// How many pixels of exactly `colour` lie in the rectangle [x0, x1) × [y0, y1).
+fn count_in(
+    px: &impl Fn(u32, u32) -> [u8; 3],
+    (x0, x1): (u32, u32),
+    (y0, y1): (u32, u32),
+    colour: [u8; 3],
+) -> usize {
+    (x0..x1)
+        .flat_map(|x| (y0..y1).map(move |y| (x, y)))
+        .filter(|&(x, y)| px(x, y) == colour)
+        .count()
+}
+
+const BLUE: [u8; 3] = [31, 119, 180];
+const RED: [u8; 3] = [214, 39, 40];
+const GREEN: [u8; 3] = [44, 160, 44];
+const ORANGE: [u8; 3] = [255, 127, 14];
+const BAR_GREY: [u8; 3] = [200, 200, 200];
+
+#[test]
+fn picture_tool_draws_the_filtration_panels_of_a_run() {
+    let (mcap, summary) = filter_run();
+    let text = std::fs::read_to_string(summary).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let f = &s["filtration"];
+    assert!(
+        f["captured"].as_u64().unwrap() > 0,
+        "the short run captures particles: {f}"
+    );
+    let png = summary.with_file_name("panels.png");
+    let o = Command::new(PICTURE)
+        .args(["filtration", summary.to_str().unwrap(), "--width", "900"])
+        .args(["--height", "700", "-o", png.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, px) = png_pixels(&png);
+    assert_eq!((w, h), (900, 700));
+    let (left, right) = ((0, w / 2), (w / 2, w));
+    let (top, bottom) = ((0, h / 2), (h / 2, h));
+    // (a) the grade-efficiency curve (blue) over the reached-count bars (grey)
+    assert!(
+        count_in(&px, left, top, BLUE) > 40,
+        "(a): no efficiency curve"
+    );
+    assert!(count_in(&px, left, top, BAR_GREY) > 500, "(a): no bars");
+    // (b) fed (blue, under the dashed orange in the box), captured (green), passed (red)
+    for (name, c) in [("fed", BLUE), ("in the box", ORANGE), ("captured", GREEN)] {
+        assert!(count_in(&px, right, top, c) > 40, "(b): no {name} curve");
+    }
+    assert!(count_in(&px, right, top, RED) > 40, "(b): no passed curve");
+    // (c) the liquid flux (blue), (d) the pressure drop (red)
+    assert!(
+        count_in(&px, left, bottom, BLUE) > 200,
+        "(c): no flux curve"
+    );
+    assert!(
+        count_in(&px, right, bottom, RED) > 200,
+        "(d): no pressure curve"
+    );
+
+    // From the recording: the same counts, flux and pressure drop, and no grade efficiency.
+    let png = summary.with_file_name("panels_mcap.png");
+    let o = Command::new(PICTURE)
+        .args([
+            "filtration",
+            mcap.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, px) = png_pixels(&png);
+    assert_eq!((w, h), (1200, 900));
+    let (left, right) = ((0, w / 2), (w / 2, w));
+    let (top, bottom) = ((0, h / 2), (h / 2, h));
+    assert_eq!(count_in(&px, left, top, BLUE), 0, "(a) has no curve");
+    assert!(
+        count_in(&px, right, top, GREEN) > 40,
+        "(b): no captured curve"
+    );
+    assert!(
+        count_in(&px, left, bottom, BLUE) > 200,
+        "(c): no flux curve"
+    );
+    assert!(
+        count_in(&px, right, bottom, RED) > 200,
+        "(d): no pressure curve"
+    );
+}
+
+#[test]
+fn picture_tool_names_a_summary_without_a_filter() {
+    let dir = common::scratch("no_filter");
+    let summary = dir.join("oscillator.json");
+    // a summary of a case without feeds or [filter], as `sieveflow --summary` writes it
+    std::fs::write(
+        &summary,
+        r#"{"case":"cases/oscillator_c1.toml","title":"oscillator","status":"completed",
+            "end_time":0.1,"steps":100,"wall_seconds":0.01,"threads":1,"particles":[],
+            "frames":[{"t":0.0,"dt":0.001,"kinetic_energy":0.0,"particles":[]}]}"#,
+    )
+    .unwrap();
+    let o = Command::new(PICTURE)
+        .args(["filtration", summary.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(summary.to_str().unwrap()), "{err}");
+    assert!(err.contains("no `filtration`"), "{err}");
+    assert!(!dir.join("oscillator_filtration.png").exists());
+}
+
+#[test]
+fn picture_tool_snapshot_draws_fed_particles() {
+    let (mcap, _) = filter_run();
+    let t = 1.0;
+    // /metrics: the frame at t, and the range of moving diameters over the recording
+    let rec = common::read_mcap(mcap);
+    let frames: Vec<decoded::Metrics> = rec
+        .topic(metrics::TOPIC)
+        .iter()
+        .map(|m| decoded::decode(&m.data).unwrap())
+        .collect();
+    let moving = || {
+        frames
+            .iter()
+            .flat_map(|m| &m.particles)
+            .filter(|p| p.kind == "moving")
+    };
+    let d_min = moving().map(|p| p.diameter).fold(f64::INFINITY, f64::min);
+    let d_max = moving().map(|p| p.diameter).fold(0.0, f64::max);
+    assert!(
+        d_max > d_min * 1.1,
+        "a polydisperse feed: {d_min} to {d_max}"
+    );
+    let m = frames
+        .iter()
+        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+        .unwrap();
+    // A fed particle (not among the case file's 11 trapping particles), the largest one
+    // clear of every other disk.
+    let case_particles = 11;
+    let p = m
+        .particles
+        .iter()
+        .filter(|p| p.kind == "moving" && p.id as usize >= case_particles)
+        .filter(|p| {
+            m.particles.iter().all(|q| {
+                q.id == p.id || (q.x - p.x).hypot(q.y - p.y) > 0.5 * (p.diameter + q.diameter)
+            })
+        })
+        .max_by(|a, b| a.diameter.total_cmp(&b.diameter))
+        .expect("a fed particle in the box at t = 1 s");
+    let expect = ViridisRGB::get_color_normalized((p.diameter - d_min) / (d_max - d_min), 0.0, 1.0);
+    let expect = [expect.0, expect.1, expect.2];
+
+    let png = mcap.with_file_name("fed.png");
+    let o = Command::new(PICTURE)
+        .args(["snapshot", mcap.to_str().unwrap(), "--time", "1", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, _, px) = png_pixels(&png);
+    assert_eq!(w, 800);
+    // Metres to pixels from the box: the open top (light blue) is y = 0.25 m; just under it,
+    // the left wall (black above the inflow span) is x = 0, the open right side x = 0.8 m;
+    // down a column at x = 0.7 m (no particle there at 1 s), the floor is y = 0.
+    let open = |c: [u8; 3]| c == [115, 190, 255];
+    let dark = |c: [u8; 3]| c.iter().all(|&v| v < 60);
+    let top = (0..).find(|&y| open(px(w / 2, y))).unwrap() + 3;
+    let row = top + 4;
+    let left = (0..w / 2).rev().find(|&x| dark(px(x, row))).unwrap();
+    let right = (w / 2..w).find(|&x| open(px(x, row))).unwrap();
+    let col = left + ((right - left) as f64 * 0.7 / 0.8).round() as u32;
+    let bottom = (row..).find(|&y| dark(px(col, y))).unwrap();
+    let to_px = |x: f64, y: f64| {
+        let sx = left as f64 + x / 0.8 * (right - left) as f64;
+        let sy = bottom as f64 - y / 0.25 * (bottom - top) as f64;
+        (sx.round() as i64, sy.round() as i64)
+    };
+    let (cx, cy) = to_px(p.x, p.y);
+    let near = |a: [u8; 3], b: [u8; 3]| a.iter().zip(b).all(|(&u, v)| u.abs_diff(v) <= 3);
+    let found = (-2..=2)
+        .flat_map(|dx| (-2..=2).map(move |dy| (cx + dx, cy + dy)))
+        .any(|(x, y)| near(px(x as u32, y as u32), expect));
+    assert!(
+        found,
+        "fed particle {} (d = {} m at ({}, {})): no pixel of {expect:?} near ({cx}, {cy}): {:?}",
+        p.id,
+        p.diameter,
+        p.x,
+        p.y,
+        px(cx as u32, cy as u32)
+    );
+    // the colour bar right of the box: yellow at its top (the largest diameter), dark
+    // purple at its bottom (the smallest)
+    let count = |is: &dyn Fn([u8; 3]) -> bool| {
+        (right + 5..w)
+            .flat_map(|x| (top..bottom).map(move |y| (x, y)))
+            .filter(|&(x, y)| is(px(x, y)))
+            .count()
+    };
+    let yellow = count(&|c| c[0] > 200 && c[1] > 200 && c[2] < 80);
+    let purple = count(&|c| c[0] < 90 && c[1] < 40 && c[2] > 70);
+    assert!(
+        yellow > 20 && purple > 20,
+        "no colour bar: {yellow}, {purple} pixels"
+    );
 }
