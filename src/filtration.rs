@@ -234,12 +234,15 @@ fn cake_members(store: &Particles) -> Vec<bool> {
 }
 
 /// Where the grade efficiency first rises through ½, linear between the centres of the
-/// bins that some particles reached.
+/// bins that some particles reached (the first such bin's centre if it holds exactly ½).
 fn d50(bins: &[GradeBin]) -> Option<f64> {
     let points: Vec<(f64, f64)> = bins
         .iter()
         .filter_map(|b| b.efficiency.map(|e| (0.5 * (b.d_min + b.d_max), e)))
         .collect();
+    if let Some(&(d, e)) = points.first().filter(|p| p.1 == 0.5) {
+        return (e == 0.5).then_some(d);
+    }
     points.windows(2).find_map(|w| {
         let ((d0, e0), (d1, e1)) = (w[0], w[1]);
         (e0 < 0.5 && e1 >= 0.5).then(|| d0 + (d1 - d0) * (0.5 - e0) / (e1 - e0))

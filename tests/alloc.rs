@@ -232,6 +232,49 @@ fn no_allocation_inside_the_time_step_on_one_two_and_three_threads() {
     assert!(failed.is_empty(), "{failed:#?}");
 }
 
+/// A fed run (cases/filter_channel.toml with the DEM, 20 particles a second): every step
+/// that adds or removes no particle allocates nothing; the steps that do allocate only to
+/// hold the new disk (the store, the contact model and the coupling grow by one).
+#[test]
+fn a_fed_run_allocates_only_when_a_particle_comes_or_goes() {
+    let _one = COUNTING.lock().unwrap_or_else(|e| e.into_inner());
+    let loaded = common::load(
+        "filter_channel",
+        &["contact.model=\"dem\"", "fluid.cells=[80,25]"],
+    );
+    let mut sim = Simulation::new(loaded.scene.clone());
+    let in_box = |sim: &Simulation| sim.bodies.as_ref().map_or(0, |b| b.len());
+    while sim.t < 0.5 {
+        sim.step().expect("warm-up step");
+    }
+    let (mut quiet, mut changing, mut quiet_allocs, mut changing_bytes) = (0, 0, 0u64, 0u64);
+    let mut worst = 0u64;
+    for _ in 0..600 {
+        let before = in_box(&sim);
+        COUNT.with(|c| c.set(0));
+        BYTES.with(|c| c.set(0));
+        ON.with(|c| c.set(true));
+        sim.step().expect("step");
+        ON.with(|c| c.set(false));
+        let (c, b) = (COUNT.with(Cell::get), BYTES.with(Cell::get));
+        if in_box(&sim) == before {
+            quiet += 1;
+            quiet_allocs += c;
+        } else {
+            changing += 1;
+            changing_bytes += b;
+            worst = worst.max(b);
+        }
+    }
+    eprintln!(
+        "filter_channel (DEM, 80x25): {quiet} steps without a new or removed particle, \
+         {quiet_allocs} allocations; {changing} steps with one, {changing_bytes} bytes \
+         (at most {worst} in one)"
+    );
+    assert!(changing > 0 && quiet > 100, "the window saw no feeding");
+    assert_eq!(quiet_allocs, 0, "steps without a new particle allocated");
+}
+
 #[test]
 fn the_counter_counts() {
     let _one = COUNTING.lock().unwrap_or_else(|e| e.into_inner());
