@@ -73,9 +73,25 @@ impl Coupling {
         self.footprints.is_empty()
     }
 
-    /// A disk was appended to the store: α at its position on the next `rasterize`.
-    pub fn inserted(&mut self) {
-        self.footprints.push(Footprint::default());
+    /// A disk was appended to the store: α at its position on the next `rasterize`. Its
+    /// footprint, and the grid's lists of covered cells, get room for the most cells it can
+    /// cover, so no later step allocates for it.
+    pub fn inserted(&mut self, bodies: &Bodies, fluid: &mut Fluid) {
+        let r = bodies.particles.props(bodies.len() - 1).radius;
+        let side = (2.0 * r / fluid.grid().h).ceil() as usize + 4; // the box `rasterize` scans
+        let most = side * side;
+        self.footprints.push(Footprint {
+            cells: Vec::with_capacity(most),
+            u_faces: Vec::with_capacity(most),
+            v_faces: Vec::with_capacity(most),
+        });
+        let all: usize = self.footprints.iter().map(|f| f.cells.capacity()).sum();
+        let solids = fluid.solids_mut();
+        solids.covered.reserve(all.saturating_sub(solids.covered.len()));
+        // what was covered, plus what removals vacate before the next settling
+        solids
+            .vacated
+            .reserve((2 * all).saturating_sub(solids.vacated.len()));
     }
 
     /// The disk in `slot` leaves: its solid fraction and mass leave the grid now, and the

@@ -27,10 +27,18 @@ pub struct Tracker {
 }
 
 impl Tracker {
-    pub fn new(filter: Filter) -> Self {
+    /// The filter of a run whose case file holds `particles` disks (ids 0 to n − 1).
+    pub fn new(filter: Filter, particles: usize) -> Self {
         Tracker {
             filter,
-            passed: Vec::new(),
+            passed: vec![false; particles],
+        }
+    }
+
+    /// Particle `id` entered the run (ids are given in order).
+    pub fn admitted(&mut self, id: usize) {
+        if self.passed.len() <= id {
+            self.passed.resize(id + 1, false);
         }
     }
 
@@ -47,12 +55,11 @@ impl Tracker {
     /// left the box are removed).
     pub fn observe(&mut self, particles: &Particles) {
         let pass_x = self.pass_x();
-        if self.passed.len() < particles.records().len() {
-            self.passed.resize(particles.records().len(), false);
-        }
         for (p, x) in particles.all_props().iter().zip(particles.positions()) {
             if p.kind == Kind::Moving && x[0] > pass_x {
-                self.passed[p.id] = true;
+                if let Some(passed) = self.passed.get_mut(p.id) {
+                    *passed = true;
+                }
             }
         }
     }

@@ -65,7 +65,10 @@ impl Simulation {
             next_frame: 0,
             leaving: Vec::new(),
             feeder: (!scene.feeds.is_empty()).then(|| Feeder::new(&scene.feeds)),
-            filter: scene.filter.clone().map(Tracker::new),
+            filter: scene
+                .filter
+                .clone()
+                .map(|f| Tracker::new(f, scene.particles.len())),
             scene,
         }
     }
@@ -76,10 +79,13 @@ impl Simulation {
         let (scene, t) = (&self.scene, self.t);
         let bodies = self.bodies.get_or_insert_with(|| Bodies::new(&[], scene));
         let id = bodies.insert(p, t);
+        if let Some(filter) = &mut self.filter {
+            filter.admitted(id);
+        }
         if let Some(fluid) = &mut self.fluid {
             let coupling = self.coupling.get_or_insert_with(|| Coupling::new(bodies));
             if coupling.len() < bodies.len() {
-                coupling.inserted();
+                coupling.inserted(bodies, fluid);
             }
             coupling.rasterize(bodies, fluid);
             fluid.solids_moved(); // the new disk displaces the liquid where it appears

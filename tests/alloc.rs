@@ -242,35 +242,53 @@ fn a_fed_run_allocates_only_when_a_particle_comes_or_goes() {
         "filter_channel",
         &["contact.model=\"dem\"", "fluid.cells=[80,25]"],
     );
-    let mut sim = Simulation::new(loaded.scene.clone());
-    let in_box = |sim: &Simulation| sim.bodies.as_ref().map_or(0, |b| b.len());
-    while sim.t < 0.5 {
-        sim.step().expect("warm-up step");
-    }
-    let (mut quiet, mut changing, mut quiet_allocs, mut changing_bytes) = (0, 0, 0u64, 0u64);
-    let mut worst = 0u64;
-    for _ in 0..600 {
-        let before = in_box(&sim);
-        COUNT.with(|c| c.set(0));
-        BYTES.with(|c| c.set(0));
-        ON.with(|c| c.set(true));
-        sim.step().expect("step");
-        ON.with(|c| c.set(false));
-        let (c, b) = (COUNT.with(Cell::get), BYTES.with(Cell::get));
-        if in_box(&sim) == before {
-            quiet += 1;
-            quiet_allocs += c;
-        } else {
-            changing += 1;
-            changing_bytes += b;
-            worst = worst.max(b);
+    // Stepped inside a one-thread pool, as a run is (src/run.rs): a step called from
+    // outside any pool pays rayon's cold-injection allocations.
+    let pool = sieveflow::par::pool(1).unwrap();
+    let (quiet, changing, quiet_allocs) = pool.install(|| {
+        let mut sim = Simulation::new(loaded.scene.clone());
+        let in_box = |sim: &Simulation| sim.bodies.as_ref().map_or(0, |b| b.len());
+        while sim.t < 0.5 {
+            sim.step().expect("warm-up step");
         }
-    }
-    eprintln!(
-        "filter_channel (DEM, 80x25): {quiet} steps without a new or removed particle, \
-         {quiet_allocs} allocations; {changing} steps with one, {changing_bytes} bytes \
-         (at most {worst} in one)"
-    );
+        TRACE.store(
+            std::env::var("SIEVEFLOW_ALLOC_TRACE").is_ok(),
+            Ordering::Relaxed,
+        );
+        let (mut quiet, mut changing, mut quiet_allocs, mut changing_bytes) = (0, 0, 0u64, 0u64);
+        let mut worst = 0u64;
+        let mut first_quiet_trace = Vec::new();
+        for _ in 0..600 {
+            let before = in_box(&sim);
+            TRACES.lock().unwrap().clear();
+            COUNT.with(|c| c.set(0));
+            BYTES.with(|c| c.set(0));
+            ON.with(|c| c.set(true));
+            sim.step().expect("step");
+            ON.with(|c| c.set(false));
+            let (c, b) = (COUNT.with(Cell::get), BYTES.with(Cell::get));
+            if in_box(&sim) == before {
+                quiet += 1;
+                quiet_allocs += c;
+                if c > 0 && first_quiet_trace.is_empty() {
+                    first_quiet_trace = TRACES.lock().unwrap().clone();
+                }
+            } else {
+                changing += 1;
+                changing_bytes += b;
+                worst = worst.max(b);
+            }
+        }
+        eprintln!(
+            "filter_channel (DEM, 80x25): {quiet} steps without a new or removed particle, \
+             {quiet_allocs} allocations; {changing} steps with one, {changing_bytes} bytes \
+             (at most {worst} in one)"
+        );
+        for (size, t) in &first_quiet_trace {
+            eprintln!("  {size} bytes at\n{t}\n");
+        }
+        (quiet, changing, quiet_allocs)
+    });
     assert!(changing > 0 && quiet > 100, "the window saw no feeding");
     assert_eq!(quiet_allocs, 0, "steps without a new particle allocated");
 }

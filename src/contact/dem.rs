@@ -108,6 +108,12 @@ pub fn sub_step(kn: f64, zeta: f64, m_min: f64, steps_per_contact: f64) -> f64 {
     }
 }
 
+/// Contacts a disk's history has room for when it enters (six equal disks touch one).
+const CONTACTS_PER_DISK: usize = 6;
+/// Contacts per disk in the whole list: touching disks in a plane form a planar graph, at
+/// most 3 per disk, and a disk touches at most one wall in most scenes.
+const CONTACTS_PER_PAIRING: usize = 4;
+
 /// Uniform grid of cells of twice the largest radius: each disk's partners are in the
 /// 3×3 cells around its own.
 #[derive(Debug, Clone, Default)]
@@ -144,6 +150,12 @@ impl Grid {
         let cx = (p[0] / self.cell).floor().clamp(0.0, (self.nx - 1) as f64) as usize;
         let cy = (p[1] / self.cell).floor().clamp(0.0, (self.ny - 1) as f64) as usize;
         (cx, cy)
+    }
+
+    /// Room for `n` disks.
+    fn hold(&mut self, n: usize) {
+        self.of.reserve(n.saturating_sub(self.of.len()));
+        self.sorted.reserve(n.saturating_sub(self.sorted.len()));
     }
 
     /// Counting sort of the disks by cell.
@@ -226,7 +238,7 @@ impl Dem {
             v_pred: vec![[0.0; 3]; n],
             history: vec![Vec::new(); n],
             prev_history: vec![Vec::new(); n],
-            contacts: Vec::new(),
+            contacts: Vec::with_capacity(CONTACTS_PER_PAIRING * n),
             grid: Grid::new(size, r_max.max(1e-300)),
             r_max,
             substeps: 0,
@@ -466,12 +478,17 @@ impl Engine for Dem {
         let p = particles.props(particles.len() - 1);
         self.force.push([0.0; 3]);
         self.v_pred.push([0.0; 3]);
-        self.history.push(Vec::new());
-        self.prev_history.push(Vec::new());
+        // Room for a disk's usual contacts and for its slot in the cell lists, so the
+        // steps after it allocate nothing.
+        self.history.push(Vec::with_capacity(CONTACTS_PER_DISK));
+        self.prev_history.push(Vec::with_capacity(CONTACTS_PER_DISK));
         if p.radius > self.r_max {
             self.r_max = p.radius;
             self.grid = Grid::new(self.size, p.radius);
         }
+        self.grid.hold(particles.len());
+        let most = CONTACTS_PER_PAIRING * particles.len();
+        self.contacts.reserve(most.saturating_sub(self.contacts.len()));
         let q = &self.params;
         self.params.h_max =
             self.params
