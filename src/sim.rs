@@ -274,10 +274,12 @@ impl Simulation {
                     self.t, s.x, s.y
                 )));
             }
-            // A disk reaching an open side leaves the run there (as an outlet deletes what
-            // touches it: the side's zero-gradient velocity must not meet a rigid one); one
-            // wholly beyond a wall means the contact model failed.
-            let reaching = [s.y <= r, s.y >= h - r, s.x <= r, s.x >= w - r];
+            // A moving disk reaching an open side leaves the run there (as an outlet deletes
+            // what touches it: the side's zero-gradient velocity must not meet a rigid one),
+            // a tethered one only wholly beyond it; one wholly beyond a wall means the
+            // contact model failed.
+            let reach = if p.kind == Kind::Moving { r } else { -r };
+            let reaching = [s.y <= reach, s.y >= h - reach, s.x <= reach, s.x >= w - reach];
             let beyond = [s.y < -r, s.y > h + r, s.x < -r, s.x > w + r];
             let out = |k: usize| if particle_walls[k] { beyond[k] } else { reaching[k] };
             if let Some(k) = (0..4).find(|&k| out(k)) {

@@ -208,7 +208,7 @@ fn channel(sets: &[&str]) -> (Vec<Frame>, Vec<Value>) {
 fn every_fed_particle_is_accounted_for_and_a_seed_gives_the_same_feed() {
     let (frames, json) = channel(&[]);
     let mut fed_ever = BTreeSet::new();
-    let trapping = 11;
+    let trapping = common::load("filter_channel", &[]).scene.particles.len();
     for f in &frames {
         let x = filtration(f);
         let left = x.left.bottom + x.left.top + x.left.left + x.left.right;

@@ -1,7 +1,7 @@
 //! One run on several threads gives the same results bit for bit as on one (src/par.rs):
-//! the summaries of fig3 (rapier and the DEM), the dam break and the flume (open sides) at
-//! 1, 2 and 3 threads, compared as parsed JSON, every field but `wall_seconds` and
-//! `threads`. The grids are large enough that the loops are split (src/par.rs, MIN_WORK:
+//! the summaries of fig3 (rapier and the DEM), the dam break, the flume (open sides) and a
+//! fed filtration run at 1, 2 and 3 threads, compared as parsed JSON, every field but
+//! `wall_seconds` and `threads`. The grids are large enough that the loops are split (src/par.rs, MIN_WORK:
 //! a 128² cell loop is, a 64² one is not) and the runs short. And a sweep runs each of its
 //! runs on one thread unless its file says `threads = N`.
 
@@ -93,6 +93,22 @@ fn flume_with_open_sides_is_bit_identical_at_1_2_3_threads() {
             "fluid.cells=[256,128]",
             "time.end=0.1",
             "time.output_interval=0.02",
+        ],
+    );
+}
+
+#[test]
+fn a_fed_filtration_run_is_bit_identical_at_1_2_3_threads() {
+    // 256 × 80 so that its loops split; 200 particles a second, so that 60 are fed, placed
+    // among each other, and counted by the filter in every frame
+    same_at_1_2_3_threads(
+        "filter_channel",
+        "filter_channel",
+        &[
+            "fluid.cells=[256,80]",
+            "time.end=0.3",
+            "feeds[0].rate=200.0",
+            "summary.particles=true",
         ],
     );
 }
