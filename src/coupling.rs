@@ -87,7 +87,9 @@ impl Coupling {
         });
         let all: usize = self.footprints.iter().map(|f| f.cells.capacity()).sum();
         let solids = fluid.solids_mut();
-        solids.covered.reserve(all.saturating_sub(solids.covered.len()));
+        solids
+            .covered
+            .reserve(all.saturating_sub(solids.covered.len()));
         // what was covered, plus what removals vacate before the next settling
         solids
             .vacated

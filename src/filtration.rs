@@ -104,7 +104,11 @@ impl Tracker {
             solid_area: 0.0,
             extent: 0.0,
         };
-        for r in store.records().iter().filter(|r| r.props.kind == Kind::Moving) {
+        for r in store
+            .records()
+            .iter()
+            .filter(|r| r.props.kind == Kind::Moving)
+        {
             fed += 1;
             match r.left_through {
                 Some(crate::scene::Side::Bottom) => left.bottom += 1,
@@ -210,7 +214,9 @@ fn cake_members(store: &Particles) -> Vec<bool> {
         sorted[fill[b]] = slot;
         fill[b] += 1;
     }
-    let mut queue: Vec<usize> = (0..n).filter(|&s| props[s].kind == Kind::Trapping).collect();
+    let mut queue: Vec<usize> = (0..n)
+        .filter(|&s| props[s].kind == Kind::Trapping)
+        .collect();
     let mut seen = vec![false; n];
     for &s in &queue {
         seen[s] = true;
@@ -225,9 +231,8 @@ fn cake_members(store: &Particles) -> Vec<bool> {
                         continue;
                     }
                     let (p, q) = (&props[s], &props[o]);
-                    let gap = (pos[o][0] - pos[s][0]).hypot(pos[o][1] - pos[s][1])
-                        - p.radius
-                        - q.radius;
+                    let gap =
+                        (pos[o][0] - pos[s][0]).hypot(pos[o][1] - pos[s][1]) - p.radius - q.radius;
                     if gap <= TOUCH * p.diameter.min(q.diameter) {
                         seen[o] = true;
                         member[o] = true;
@@ -247,8 +252,8 @@ fn d50(bins: &[GradeBin]) -> Option<f64> {
         .iter()
         .filter_map(|b| b.efficiency.map(|e| (0.5 * (b.d_min + b.d_max), e)))
         .collect();
-    if let Some(&(d, e)) = points.first().filter(|p| p.1 == 0.5) {
-        return (e == 0.5).then_some(d);
+    if let Some(&(d, 0.5)) = points.first() {
+        return Some(d);
     }
     points.windows(2).find_map(|w| {
         let ((d0, e0), (d1, e1)) = (w[0], w[1]);

@@ -25,13 +25,15 @@ pub fn estimate(scene: &Scene) -> f64 {
     let fluid = scene.fluid.as_ref().map_or(0.0, |f| {
         let cells = f.cells[0] as f64 * f.cells[1] as f64;
         let viscous = f.liquid.viscosity > 0.0 || f.gas.viscosity > 0.0;
-        let solids = !scene.particles.is_empty();
+        let solids = !scene.particles.is_empty() || !scene.feeds.is_empty();
         cells
             * (BYTES_PER_CELL
                 + if viscous { VISCOUS_BYTES_PER_CELL } else { 0.0 }
                 + if solids { SOLID_BYTES_PER_CELL } else { 0.0 })
     });
-    BASE_BYTES + fluid + scene.particles.len() as f64 * BYTES_PER_PARTICLE
+    // every particle the run can hold: the case file's and all that the feeds draw
+    let fed: u64 = scene.feeds.iter().map(|f| f.due(f.stop)).sum();
+    BASE_BYTES + fluid + (scene.particles.len() as f64 + fed as f64) * BYTES_PER_PARTICLE
 }
 
 /// The smallest of what the machine has available, the cgroup's limit and the address

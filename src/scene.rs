@@ -87,11 +87,22 @@ impl Feed {
 #[derive(Debug, Clone, PartialEq)]
 pub enum SizeDistribution {
     Fixed(f64),
-    Uniform { min: f64, max: f64 },
+    Uniform {
+        min: f64,
+        max: f64,
+    },
     /// ln d normal about ln `median` with deviation `sigma`, truncated to [min, max].
-    LogNormal { median: f64, sigma: f64, min: f64, max: f64 },
+    LogNormal {
+        median: f64,
+        sigma: f64,
+        min: f64,
+        max: f64,
+    },
     /// One of `sizes`, with probabilities in proportion to `weights`.
-    Discrete { sizes: Vec<f64>, weights: Vec<f64> },
+    Discrete {
+        sizes: Vec<f64>,
+        weights: Vec<f64>,
+    },
 }
 
 impl SizeDistribution {
@@ -99,9 +110,8 @@ impl SizeDistribution {
     pub fn range(&self) -> [f64; 2] {
         match self {
             SizeDistribution::Fixed(d) => [*d, *d],
-            SizeDistribution::Uniform { min, max } | SizeDistribution::LogNormal { min, max, .. } => {
-                [*min, *max]
-            }
+            SizeDistribution::Uniform { min, max }
+            | SizeDistribution::LogNormal { min, max, .. } => [*min, *max],
             SizeDistribution::Discrete { sizes, .. } => [
                 sizes.iter().copied().fold(f64::INFINITY, f64::min),
                 sizes.iter().copied().fold(0.0, f64::max),

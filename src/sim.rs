@@ -279,9 +279,20 @@ impl Simulation {
             // a tethered one only wholly beyond it; one wholly beyond a wall means the
             // contact model failed.
             let reach = if p.kind == Kind::Moving { r } else { -r };
-            let reaching = [s.y <= reach, s.y >= h - reach, s.x <= reach, s.x >= w - reach];
+            let reaching = [
+                s.y <= reach,
+                s.y >= h - reach,
+                s.x <= reach,
+                s.x >= w - reach,
+            ];
             let beyond = [s.y < -r, s.y > h + r, s.x < -r, s.x > w + r];
-            let out = |k: usize| if particle_walls[k] { beyond[k] } else { reaching[k] };
+            let out = |k: usize| {
+                if particle_walls[k] {
+                    beyond[k]
+                } else {
+                    reaching[k]
+                }
+            };
             if let Some(k) = (0..4).find(|&k| out(k)) {
                 if particle_walls[k] {
                     return Err(Stop::Failed(format!(
@@ -437,8 +448,8 @@ impl Simulation {
         let frames = self.frame_count();
         if self.next_frame == 0 {
             self.feed(); // particles due at t = 0 are in the first frame
-            // The initial state passed validation: record it, then judge it, so even a run
-            // stopped at t = 0 (an absurd initial speed) leaves the frame it started from.
+                         // The initial state passed validation: record it, then judge it, so even a run
+                         // stopped at t = 0 (an absurd initial speed) leaves the frame it started from.
             let f = self.frame();
             sink.frame(&self.view(), &f);
             self.next_frame = 1;

@@ -353,7 +353,10 @@ fn bad_feeds_and_filters_are_rejected() {
                 "diameter = { distribution = \"normal\", median = 0.02, sigma = 0.3 }",
             ),
             "",
-            &["feeds[0].diameter.distribution: unknown distribution \"normal\"", "\"lognormal\""],
+            &[
+                "feeds[0].diameter.distribution: unknown distribution \"normal\"",
+                "\"lognormal\"",
+            ],
         ),
         (
             "feed_weights_count",

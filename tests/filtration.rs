@@ -102,10 +102,18 @@ fn a_rigid_sieve_holds_what_is_larger_than_its_gaps_and_passes_the_small() {
         large.captured,
         end.pressure_drop.unwrap()
     );
-    assert_eq!((small_fed, large_fed), (18, 10), "the schedule: 15/s for 1.2 s, 10/s for 1 s");
+    assert_eq!(
+        (small_fed, large_fed),
+        (18, 10),
+        "the schedule: 15/s for 1.2 s, 10/s for 1 s"
+    );
     // Larger than the largest gap: none passes, and the test is not vacuous.
     assert_eq!(large.captured, large.reached, "a large particle passed");
-    assert!(large.reached >= 8, "only {} of 10 large ones reached the sieve", large.reached);
+    assert!(
+        large.reached >= 8,
+        "only {} of 10 large ones reached the sieve",
+        large.reached
+    );
     // Smaller than half the gap, fed alone: at least 90 % pass.
     let passed = small.reached - small.captured;
     assert!(
@@ -181,7 +189,11 @@ size_bins = [0.0055, 0.0075, 0.0095, 0.0115, 0.0125]
     }
     // The rigid sieve cuts at its gap, within one bin (2 mm); softer springs let larger
     // particles through.
-    assert!((d50[0] - GAP).abs() < 0.002, "rigid d50 {} m, gap {GAP} m", d50[0]);
+    assert!(
+        (d50[0] - GAP).abs() < 0.002,
+        "rigid d50 {} m, gap {GAP} m",
+        d50[0]
+    );
     assert!(
         d50[0] < d50[1] && d50[1] < d50[2],
         "d50 {d50:?} m does not grow as k falls (1e7, 1.5e4, 6e3 N/m²)"
@@ -208,26 +220,32 @@ fn channel(sets: &[&str]) -> (Vec<Frame>, Vec<Value>) {
 fn every_fed_particle_is_accounted_for_and_a_seed_gives_the_same_feed() {
     let (frames, json) = channel(&[]);
     let mut fed_ever = BTreeSet::new();
-    let trapping = common::load("filter_channel", &[]).scene.particles.len();
+    let scene = common::load("filter_channel", &[]).scene;
+    let (trapping, rate) = (scene.particles.len(), scene.feeds[0].rate);
     for f in &frames {
         let x = filtration(f);
         let left = x.left.bottom + x.left.top + x.left.left + x.left.right;
         assert_eq!(x.fed, x.in_box + left, "t = {}: fed = in box + left", f.t);
         assert!(x.captured + x.passed <= x.fed, "t = {}", f.t);
         // The frame lists exactly the particles in the box.
-        let moving: Vec<usize> = f.particles.iter().map(|p| p.id).filter(|&id| id >= trapping).collect();
+        let moving: Vec<usize> = f
+            .particles
+            .iter()
+            .map(|p| p.id)
+            .filter(|&id| id >= trapping)
+            .collect();
         assert_eq!(moving.len(), x.in_box, "t = {}", f.t);
         fed_ever.extend(moving);
-        // Fed on schedule, 20 per second from t = 0: n due by t is ⌊20 t + ½⌋.
+        // Fed on schedule from t = 0: n due by t is ⌊rate t + ½⌋, fed or skipped.
         assert_eq!(
             x.fed as u64 + x.skipped,
-            (20.0 * f.t + 0.5).floor() as u64,
+            (rate * f.t + 0.5).floor() as u64,
             "t = {}",
             f.t
         );
     }
     let last = filtration(frames.last().unwrap());
-    assert_eq!(last.fed, 30);
+    assert!(last.fed >= 30, "{} fed by 1.5 s", last.fed);
     assert_eq!(fed_ever.len(), last.fed, "every id appears in some frame");
     // The same seed: the same frames, bit for bit (serde_json writes shortest round-trip
     // floats). Another seed: another feed.

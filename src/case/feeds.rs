@@ -24,7 +24,10 @@ fn positive(key: String, v: f64) -> Result<f64, CaseError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(invalid(key, format!("must be a finite number > 0 (got {v})")))
+        Err(invalid(
+            key,
+            format!("must be a finite number > 0 (got {v})"),
+        ))
     }
 }
 
@@ -47,9 +50,8 @@ fn resolve_feed(
     let diameter = resolve_diameter(&key("diameter"), &f.diameter)?;
     let largest = diameter.range()[1];
     let (min, max) = (f.region.min, f.region.max);
-    let inside = (0..2).all(|a| {
-        min[a].is_finite() && max[a].is_finite() && min[a] >= 0.0 && max[a] <= size[a]
-    });
+    let inside = (0..2)
+        .all(|a| min[a].is_finite() && max[a].is_finite() && min[a] >= 0.0 && max[a] <= size[a]);
     if !inside || min[0] >= max[0] || min[1] >= max[1] {
         return Err(invalid(
             key("region"),
@@ -102,9 +104,7 @@ fn resolve_feed(
                 format!("must be \"fluid\" or [vx, vy] in m/s (got \"{s}\")"),
             ))
         }
-        Some(VelocitySpec::Given(v)) if v.iter().all(|x| x.is_finite()) => {
-            FeedVelocity::Given(*v)
-        }
+        Some(VelocitySpec::Given(v)) if v.iter().all(|x| x.is_finite()) => FeedVelocity::Given(*v),
         Some(VelocitySpec::Given(v)) => {
             return Err(invalid(
                 key("velocity"),
@@ -144,7 +144,10 @@ fn resolve_diameter(key: &str, d: &DiameterSpec) -> Result<SizeDistribution, Cas
         match given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
             Some((k, _)) => Err(invalid(
                 sub(k),
-                format!("does not belong to {form}; its keys: {}", allowed.join(", ")),
+                format!(
+                    "does not belong to {form}; its keys: {}",
+                    allowed.join(", ")
+                ),
             )),
             None => Ok(()),
         }
@@ -219,7 +222,10 @@ fn discrete(key: &str, t: &DiameterTable, sizes: &[f64]) -> Result<SizeDistribut
         ));
     }
     if sizes.is_empty() {
-        return Err(invalid(sub("sizes"), "must list at least one size [m]".into()));
+        return Err(invalid(
+            sub("sizes"),
+            "must list at least one size [m]".into(),
+        ));
     }
     for (k, &d) in sizes.iter().enumerate() {
         positive(format!("{key}.sizes[{k}]"), d)?;

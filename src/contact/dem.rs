@@ -481,14 +481,16 @@ impl Engine for Dem {
         // Room for a disk's usual contacts and for its slot in the cell lists, so the
         // steps after it allocate nothing.
         self.history.push(Vec::with_capacity(CONTACTS_PER_DISK));
-        self.prev_history.push(Vec::with_capacity(CONTACTS_PER_DISK));
+        self.prev_history
+            .push(Vec::with_capacity(CONTACTS_PER_DISK));
         if p.radius > self.r_max {
             self.r_max = p.radius;
             self.grid = Grid::new(self.size, p.radius);
         }
         self.grid.hold(particles.len());
         let most = CONTACTS_PER_PAIRING * particles.len();
-        self.contacts.reserve(most.saturating_sub(self.contacts.len()));
+        self.contacts
+            .reserve(most.saturating_sub(self.contacts.len()));
         let q = &self.params;
         self.params.h_max =
             self.params

@@ -76,7 +76,11 @@ impl Bodies {
             .map(|p| p.diameter)
             .chain(scene.smallest_diameter())
             .fold(f64::INFINITY, f64::min);
-        let length_unit = if length_unit.is_finite() { length_unit } else { 1.0 };
+        let length_unit = if length_unit.is_finite() {
+            length_unit
+        } else {
+            1.0
+        };
         let engine: Box<dyn Engine> = match &contact.model {
             ContactModel::Rapier(r) => Box::new(rapier::Rapier::new(
                 &store,

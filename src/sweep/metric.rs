@@ -2,7 +2,9 @@
 //!
 //! `particles[0].max_displacement`, `frames[-1].kinetic_energy` (negative indices count
 //! from the end), `end_time`, `retention.moving_downstream`, and over every frame
-//! `max(frames[*].max_speed)` (`min`, `mean` likewise). They are parsed and checked against
+//! `max(frames[*].max_speed)` (`min`, `mean` likewise), and the filter's
+//! `filtration.d50`, `filtration.cake.extent`, `max(frames[*].filtration.pressure_drop)`.
+//! They are parsed and checked against
 //! the summary's field names when the sweep file is read, so a typo is bad input, not an
 //! empty column after a thousand runs.
 
@@ -58,8 +60,24 @@ const RETENTION: &[&str] = &[
     "liquid_downstream",
 ];
 const LEFT: &[&str] = &["bottom", "top", "left", "right"];
+/// The filter's geometry (the top-level block only), then what every frame has too.
+const FILTER_GEOMETRY: &[&str] = &["x", "inlet_x", "outlet_x", "band"];
+const FILTRATION: &[&str] = &[
+    "fed",
+    "skipped",
+    "in_box",
+    "captured",
+    "passed",
+    "capture_efficiency",
+    "d50",
+    "liquid_flux",
+    "pressure_drop",
+];
+const CAKE: &[&str] = &["count", "solid_area", "extent"];
+const DISPLACEMENT: &[&str] = &["mean", "max"];
+const GRADE_BIN: &[&str] = &["d_min", "d_max", "reached", "captured", "efficiency"];
 
-const FORMS: &str = "valid forms: particles[I].FIELD, frames[I].FIELD (I < 0 counts from the end), max(frames[*].FIELD) (or min, mean), end_time, steps, retention.FIELD, particles_left.SIDE";
+const FORMS: &str = "valid forms: particles[I].FIELD, frames[I].FIELD (I < 0 counts from the end), max(frames[*].FIELD) (or min, mean), end_time, steps, retention.FIELD, particles_left.SIDE, filtration.FIELD (also frames[I].filtration.FIELD), filtration.cake.FIELD, filtration.grade_efficiency[I].FIELD";
 
 /// Parses and checks a metric path; `particles` is the base case's particle count.
 pub fn parse(text: &str, particles: usize) -> Result<Metric, String> {
@@ -122,8 +140,26 @@ pub fn parse(text: &str, particles: usize) -> Result<Metric, String> {
             _ => None,
         }
     }
+    // Inside a `filtration` block; `top`: the summary's, which has the geometry too.
+    fn filtration(rest: &[Seg], top: bool) -> bool {
+        let is = |s: &Seg, names: &[&str]| key(s).is_some_and(|k| names.contains(&k));
+        match rest {
+            [f] => is(f, FILTRATION) || (top && is(f, FILTER_GEOMETRY)),
+            [Seg::Key(t), f] if t == "cake" => is(f, CAKE),
+            [Seg::Key(t), f] if t == "trapping_displacement" => is(f, DISPLACEMENT),
+            [Seg::Key(t), f] if t == "left" => is(f, LEFT),
+            [Seg::Key(t), Seg::Index(_) | Seg::All, f] if t == "grade_efficiency" => {
+                is(f, GRADE_BIN)
+            }
+            _ => false,
+        }
+    }
     let ok = match path.as_slice() {
         [Seg::Key(k)] => TOP.contains(&k.as_str()),
+        [Seg::Key(t), rest @ ..] if t == "filtration" => filtration(rest, true),
+        [Seg::Key(t), _, Seg::Key(f), rest @ ..] if t == "frames" && f == "filtration" => {
+            filtration(rest, false)
+        }
         [Seg::Key(t), f] if t == "retention" => key(f).is_some_and(|f| RETENTION.contains(&f)),
         [Seg::Key(t), f] if t == "particles_left" => key(f).is_some_and(|f| LEFT.contains(&f)),
         [Seg::Key(t), i, f] if t == "particles" => {
@@ -238,6 +274,36 @@ mod tests {
         assert_eq!(ev("mean(frames[*].max_speed)").as_deref(), Some("2.5"));
         assert_eq!(ev("steps").as_deref(), Some("12"));
         assert_eq!(ev("frames[5].max_speed"), None);
+        let f = serde_json::json!({
+            "filtration": {"x": 0.4, "d50": 0.012, "cake": {"extent": 0.03},
+                           "grade_efficiency": [{"efficiency": 0.25}, {"efficiency": 1.0}]},
+            "frames": [{"filtration": {"pressure_drop": 100.0}},
+                       {"filtration": {"pressure_drop": 300.0}}]
+        });
+        let ev = |t: &str| parse(t, 0).unwrap().eval(&f);
+        assert_eq!(ev("filtration.d50").as_deref(), Some("0.012"));
+        assert_eq!(ev("filtration.x").as_deref(), Some("0.4"));
+        assert_eq!(ev("filtration.cake.extent").as_deref(), Some("0.03"));
+        assert_eq!(
+            ev("filtration.grade_efficiency[-1].efficiency").as_deref(),
+            Some("1")
+        );
+        assert_eq!(
+            ev("max(frames[*].filtration.pressure_drop)").as_deref(),
+            Some("300")
+        );
+        assert_eq!(
+            ev("frames[0].filtration.pressure_drop").as_deref(),
+            Some("100")
+        );
+        for bad in [
+            "filtration.d5",
+            "frames[0].filtration.x",
+            "filtration.cake.volume",
+            "filtration.grade_efficiency.efficiency",
+        ] {
+            assert!(parse(bad, 0).is_err(), "{bad}");
+        }
         for bad in [
             "particles[3].max_displacement",
             "particles[0].max_displacment",
