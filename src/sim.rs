@@ -7,7 +7,9 @@ use crate::filtration::Tracker;
 use crate::fluid::Fluid;
 use crate::output::{FrameSink, View};
 use crate::scene::{Kind, Particle, Scene, Side, SPEED_LIMIT};
-use crate::summary::{Filtration, Frame, LeftBySide, ParticleFrame, ParticleInfo, Retention};
+use crate::summary::{
+    Filtration, FiltrationFrame, Frame, LeftBySide, ParticleFrame, ParticleInfo, Retention,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Why a run stopped early.
@@ -354,11 +356,18 @@ impl Simulation {
             liquid_out: fluid
                 .filter(|f| f.boundary().is_some())
                 .map(|f| f.liquid_out),
-            filtration: self.filter.as_ref().map(|f| {
-                let skipped = self.feeder.as_ref().map_or(0, Feeder::skipped);
-                f.frame(self.bodies.as_ref().map(|b| &b.particles), fluid, skipped)
-            }),
+            filtration: self.filtration_now(),
         }
+    }
+
+    fn filtration_now(&self) -> Option<FiltrationFrame> {
+        let skipped = self.feeder.as_ref().map_or(0, Feeder::skipped);
+        let particles = self.bodies.as_ref().map(|b| &b.particles);
+        Some(
+            self.filter
+                .as_ref()?
+                .frame(particles, self.fluid.as_ref(), skipped),
+        )
     }
 
     /// The filter's geometry and its state now (`None` without a filter).
@@ -370,7 +379,7 @@ impl Simulation {
             inlet_x: f.inlet_x,
             outlet_x: f.outlet_x,
             band: f.band,
-            at_end: self.frame().filtration?,
+            at_end: self.filtration_now()?,
         })
     }
 

@@ -240,7 +240,7 @@ fn a_fed_run_allocates_only_when_a_particle_comes_or_goes() {
     let _one = COUNTING.lock().unwrap_or_else(|e| e.into_inner());
     let loaded = common::load(
         "filter_channel",
-        &["contact.model=\"dem\"", "fluid.cells=[80,25]"],
+        &["contact.model=\"dem\"", "fluid.cells=[80,30]"],
     );
     // Stepped inside a one-thread pool, as a run is (src/run.rs): a step called from
     // outside any pool pays rayon's cold-injection allocations.
@@ -280,7 +280,7 @@ fn a_fed_run_allocates_only_when_a_particle_comes_or_goes() {
             }
         }
         eprintln!(
-            "filter_channel (DEM, 80x25): {quiet} steps without a new or removed particle, \
+            "filter_channel (DEM, 80x30): {quiet} steps without a new or removed particle, \
              {quiet_allocs} allocations; {changing} steps with one, {changing_bytes} bytes \
              (at most {worst} in one)"
         );

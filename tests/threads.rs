@@ -99,13 +99,13 @@ fn flume_with_open_sides_is_bit_identical_at_1_2_3_threads() {
 
 #[test]
 fn a_fed_filtration_run_is_bit_identical_at_1_2_3_threads() {
-    // 256 × 80 so that its loops split; 200 particles a second, so that 60 are fed, placed
+    // 256 × 96 so that its loops split; 200 particles a second, so that 60 are fed, placed
     // among each other, and counted by the filter in every frame
     same_at_1_2_3_threads(
         "filter_channel",
         "filter_channel",
         &[
-            "fluid.cells=[256,80]",
+            "fluid.cells=[256,96]",
             "time.end=0.3",
             "feeds[0].rate=200.0",
             "summary.particles=true",

@@ -377,20 +377,21 @@ fn picture_tool_snapshot_draws_fed_particles() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, _, px) = png_pixels(&png);
     assert_eq!(w, 800);
-    // Metres to pixels from the box: the open top (light blue) is y = 0.25 m; just under it,
-    // the left wall (black above the inflow span) is x = 0, the open right side x = 0.8 m;
-    // down a column at x = 0.7 m (no particle there at 1 s), the floor is y = 0.
+    // Metres to pixels from the box (W × H from the case): the open top (light blue) is
+    // y = H; just under it, the left wall (black above the inflow span) is x = 0, the open
+    // right side x = W; down a column at x = 7/8 W (no particle there at 1 s), the floor.
+    let [box_w, box_h] = common::load("filter_channel", &[]).scene.size;
     let open = |c: [u8; 3]| c == [115, 190, 255];
     let dark = |c: [u8; 3]| c.iter().all(|&v| v < 60);
     let top = (0..).find(|&y| open(px(w / 2, y))).unwrap() + 3;
     let row = top + 4;
     let left = (0..w / 2).rev().find(|&x| dark(px(x, row))).unwrap();
     let right = (w / 2..w).find(|&x| open(px(x, row))).unwrap();
-    let col = left + ((right - left) as f64 * 0.7 / 0.8).round() as u32;
+    let col = left + ((right - left) as f64 * 0.875).round() as u32;
     let bottom = (row..).find(|&y| dark(px(col, y))).unwrap();
     let to_px = |x: f64, y: f64| {
-        let sx = left as f64 + x / 0.8 * (right - left) as f64;
-        let sy = bottom as f64 - y / 0.25 * (bottom - top) as f64;
+        let sx = left as f64 + x / box_w * (right - left) as f64;
+        let sy = bottom as f64 - y / box_h * (bottom - top) as f64;
         (sx.round() as i64, sy.round() as i64)
     };
     let (cx, cy) = to_px(p.x, p.y);
