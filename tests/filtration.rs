@@ -160,10 +160,22 @@ seed = 7
 size_bins = [0.0055, 0.0075, 0.0095, 0.0115, 0.0125]
 "#;
     let (mut d50, mut near_gap) = (Vec::new(), Vec::new());
-    for k in [1e7, 1.5e4, 6e3] {
-        let loaded = common::load_text(&sieve(k, 1000.0, 5.0, feed), &[]);
-        let (_, frames) = common::run(&loaded);
-        let end = filtration(frames.last().unwrap());
+    // The three runs side by side (each is serial at this grid size).
+    let stiffness = [1e7, 1.5e4, 6e3];
+    let ends: Vec<FiltrationFrame> = std::thread::scope(|scope| {
+        let runs: Vec<_> = stiffness
+            .iter()
+            .map(|&k| {
+                scope.spawn(move || {
+                    let loaded = common::load_text(&sieve(k, 1000.0, 5.0, feed), &[]);
+                    let (_, frames) = common::run(&loaded);
+                    filtration(frames.last().unwrap()).clone()
+                })
+            })
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    for (k, end) in stiffness.into_iter().zip(&ends) {
         let reached: Vec<(usize, usize)> = end
             .grade_efficiency
             .iter()
@@ -218,7 +230,12 @@ fn channel(sets: &[&str]) -> (Vec<Frame>, Vec<Value>) {
 
 #[test]
 fn every_fed_particle_is_accounted_for_and_a_seed_gives_the_same_feed() {
-    let (frames, json) = channel(&[]);
+    // The run, the same again and another seed, side by side.
+    let ((frames, json), (_, again), (other, _)) = std::thread::scope(|scope| {
+        let again = scope.spawn(|| channel(&[]));
+        let other = scope.spawn(|| channel(&["feeds[0].seed=2"]));
+        (channel(&[]), again.join().unwrap(), other.join().unwrap())
+    });
     let mut fed_ever = BTreeSet::new();
     let scene = common::load("filter_channel", &[]).scene;
     let (trapping, rate) = (scene.particles.len(), scene.feeds[0].rate);
@@ -249,9 +266,7 @@ fn every_fed_particle_is_accounted_for_and_a_seed_gives_the_same_feed() {
     assert_eq!(fed_ever.len(), last.fed, "every id appears in some frame");
     // The same seed: the same frames, bit for bit (serde_json writes shortest round-trip
     // floats). Another seed: another feed.
-    let (_, again) = channel(&[]);
     assert_eq!(json, again, "the same seed gave another run");
-    let (other, _) = channel(&["feeds[0].seed=2"]);
     let sizes = |frames: &[Frame]| -> Vec<u64> {
         frames
             .last()

@@ -4,6 +4,7 @@
 use super::schema::{
     CaseFile, DiameterSpec, DiameterTable, FeedSpec, FilterSpec, SizeBinsSpec, VelocitySpec,
 };
+use super::resolve::positive;
 use super::CaseError;
 use crate::scene::{Feed, FeedVelocity, Filter, Kind, Particle, Rect, SizeDistribution};
 
@@ -18,17 +19,6 @@ pub const BAND_DIAMETERS: f64 = 2.0;
 
 fn invalid(key: String, message: String) -> CaseError {
     CaseError::invalid(&key, message)
-}
-
-fn positive(key: String, v: f64) -> Result<f64, CaseError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(
-            key,
-            format!("must be a finite number > 0 (got {v})"),
-        ))
-    }
 }
 
 pub fn resolve_feeds(file: &CaseFile, size: [f64; 2], end: f64) -> Result<Vec<Feed>, CaseError> {
@@ -71,7 +61,7 @@ fn resolve_feed(
             ),
         ));
     }
-    let rate = positive(key("rate"), f.rate)?;
+    let rate = positive(&key("rate"), f.rate)?;
     if !(f.start.is_finite() && f.start >= 0.0) {
         return Err(invalid(
             key("start"),
@@ -86,7 +76,7 @@ fn resolve_feed(
         ));
     }
     let density = match (f.density, file.moving.density) {
-        (Some(d), _) => positive(key("density"), d)?,
+        (Some(d), _) => positive(&key("density"), d)?,
         (None, Some(d)) => d,
         (None, None) => {
             return Err(invalid(
@@ -127,7 +117,7 @@ fn resolve_feed(
 fn resolve_diameter(key: &str, d: &DiameterSpec) -> Result<SizeDistribution, CaseError> {
     let t = match d {
         DiameterSpec::Fixed(v) => {
-            return Ok(SizeDistribution::Fixed(positive(key.to_string(), *v)?))
+            return Ok(SizeDistribution::Fixed(positive(key, *v)?))
         }
         DiameterSpec::Table(t) => t,
     };
@@ -154,7 +144,7 @@ fn resolve_diameter(key: &str, d: &DiameterSpec) -> Result<SizeDistribution, Cas
     };
     let required = |k: &str, v: Option<f64>| -> Result<f64, CaseError> {
         match v {
-            Some(v) => positive(sub(k), v),
+            Some(v) => positive(&sub(k), v),
             None => Err(invalid(sub(k), "is required".into())),
         }
     };
@@ -170,11 +160,11 @@ fn resolve_diameter(key: &str, d: &DiameterSpec) -> Result<SizeDistribution, Cas
             let median = required("median", t.median)?;
             let sigma = required("sigma", t.sigma)?;
             let min = match t.min {
-                Some(v) => positive(sub("min"), v)?,
+                Some(v) => positive(&sub("min"), v)?,
                 None => median * (-LOGNORMAL_SPAN * sigma).exp(),
             };
             let max = match t.max {
-                Some(v) => positive(sub("max"), v)?,
+                Some(v) => positive(&sub("max"), v)?,
                 None => median * (LOGNORMAL_SPAN * sigma).exp(),
             };
             ordered(&sub("max"), min, max)?;
@@ -228,7 +218,7 @@ fn discrete(key: &str, t: &DiameterTable, sizes: &[f64]) -> Result<SizeDistribut
         ));
     }
     for (k, &d) in sizes.iter().enumerate() {
-        positive(format!("{key}.sizes[{k}]"), d)?;
+        positive(&format!("{key}.sizes[{k}]"), d)?;
     }
     let weights = t.weights.clone().unwrap_or_else(|| vec![1.0; sizes.len()]);
     if weights.len() != sizes.len() {
@@ -242,7 +232,7 @@ fn discrete(key: &str, t: &DiameterTable, sizes: &[f64]) -> Result<SizeDistribut
         ));
     }
     for (k, &w) in weights.iter().enumerate() {
-        positive(format!("{key}.weights[{k}]"), w)?;
+        positive(&format!("{key}.weights[{k}]"), w)?;
     }
     Ok(SizeDistribution::Discrete {
         sizes: sizes.to_vec(),
@@ -314,7 +304,7 @@ pub fn resolve_filter(
                 ));
             }
             for (k, &d) in e.iter().enumerate() {
-                positive(format!("filter.size_bins[{k}]"), d)?;
+                positive(&format!("filter.size_bins[{k}]"), d)?;
                 if k > 0 && d <= e[k - 1] {
                     return Err(invalid(
                         format!("filter.size_bins[{k}]"),

@@ -15,7 +15,7 @@ pub const MAX_FRAMES: f64 = 1.0e6;
 /// (docs/validation.md, oscillator convergence table).
 pub const DEFAULT_MAX_DT: f64 = 1.0e-3;
 
-fn positive(key: &str, v: f64) -> Result<f64, CaseError> {
+pub(super) fn positive(key: &str, v: f64) -> Result<f64, CaseError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
