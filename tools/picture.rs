@@ -22,11 +22,14 @@
 //! `/metrics`, anchors and spring constants from the `sieveflow.case` metadata record, the
 //! filter from the summary's `filtration` blocks.
 
+#[path = "recording.rs"]
+mod recording;
+
 use clap::{Parser, Subcommand};
 use foxglove::messages::Grid;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use prost::Message;
+use recording::{Recording, Result};
 use sieveflow::particles::spring::damped_oscillator_exact;
 use sieveflow::record::grid;
 use sieveflow::record::metrics::decoded::{self, Metrics};
@@ -176,66 +179,9 @@ fn main() -> ExitCode {
     }
 }
 
-type Result<T> = std::result::Result<T, String>;
-
-/// What the tool needs from a recording.
-struct Recording {
-    scene: Scene,
-    /// (log time [ns], metrics), in log-time order.
-    metrics: Vec<(u64, Metrics)>,
-    /// (log time [ns], grid) of `/fluid/liquid_fraction`, in log-time order.
-    liquid: Vec<(u64, Grid)>,
-}
-
+/// The picture tool reads the liquid fraction with the rest of a recording.
 fn read_recording(path: &Path) -> Result<Recording> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let bad = |e: mcap::McapError| format!("{}: not a valid MCAP file: {e}", path.display());
-    let mut case_meta: Option<BTreeMap<String, String>> = None;
-    for record in mcap::read::LinearReader::new(&bytes).map_err(bad)? {
-        if let mcap::records::Record::Metadata(m) = record.map_err(bad)? {
-            if m.name == "sieveflow.case" {
-                case_meta = Some(m.metadata);
-            }
-        }
-    }
-    let meta = case_meta.ok_or_else(|| {
-        format!(
-            "{}: no sieveflow.case metadata (not written by sieveflow?)",
-            path.display()
-        )
-    })?;
-    let toml = meta
-        .get("case_toml")
-        .ok_or_else(|| format!("{}: sieveflow.case has no case_toml", path.display()))?;
-    let name = meta.get("case_path").cloned().unwrap_or_default();
-    let case = sieveflow::case::load_str(&name, toml, &[])
-        .map_err(|e| format!("{}: the stored case does not load: {e}", path.display()))?;
-    let mut metrics = Vec::new();
-    let mut liquid = Vec::new();
-    for message in mcap::MessageStream::new(&bytes).map_err(bad)? {
-        let m = message.map_err(bad)?;
-        match m.channel.topic.as_str() {
-            sieveflow::record::metrics::TOPIC => metrics.push((
-                m.log_time,
-                decoded::decode(&m.data).map_err(|e| format!("/metrics: {e}"))?,
-            )),
-            t if t == grid::LIQUID.topic => liquid.push((
-                m.log_time,
-                Grid::decode(&m.data[..]).map_err(|e| format!("{t}: {e}"))?,
-            )),
-            _ => {}
-        }
-    }
-    metrics.sort_by_key(|(t, _)| *t);
-    liquid.sort_by_key(|(t, _)| *t);
-    if metrics.is_empty() {
-        return Err(format!("{}: no /metrics messages", path.display()));
-    }
-    Ok(Recording {
-        scene: case.scene,
-        metrics,
-        liquid,
-    })
+    recording::read_recording(path, &[grid::LIQUID.topic])
 }
 
 fn nearest<T>(items: &[(u64, T)], t_ns: u64) -> Option<&(u64, T)> {
@@ -271,7 +217,7 @@ fn snapshot(mcap: &Path, times: &[f64], out: Option<&Path>, width: u32) -> Resul
                 rec.metrics.last().unwrap().0 as f64 * 1e-9
             );
         }
-        let grid = nearest(&rec.liquid, *t_ns)
+        let grid = nearest(rec.grids(grid::LIQUID.topic), *t_ns)
             .filter(|(g, _)| g == t_ns)
             .map(|(_, g)| g);
         let path = match out {
