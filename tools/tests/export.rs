@@ -339,6 +339,21 @@ fn export_of_a_dam_break_reads_back_in_vtk_equal_to_the_recording() {
 }
 
 #[test]
+fn export_of_a_run_without_particles_writes_empty_point_sets() {
+    let dir = common::scratch("dambreak");
+    let mcap = record(&dir, "db", "dambreak", &["time.end=0.02"]);
+    let o = export(&[mcap.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("db_vtk");
+    let chosen = check_files(&mcap, &out, 1, true);
+    if !vtk_python() {
+        return;
+    }
+    let counts = check_read_back(&mcap, &read_with_vtk(&out), &chosen, true);
+    assert!(counts.iter().all(|&n| n == 0), "{counts:?}");
+}
+
+#[test]
 fn export_every_second_frame_of_a_fed_run() {
     let dir = common::scratch("fed");
     let mcap = record(&dir, "fc", "filter_channel", &["time.end=0.5"]);
