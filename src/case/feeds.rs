@@ -1,10 +1,10 @@
 //! `[[feeds]]`, `[filter]` and `[summary]` resolved: every number checked against the box
 //! and the particles (docs/case-format.md, "Feeds and the filter").
 
+use super::resolve::positive;
 use super::schema::{
     CaseFile, DiameterSpec, DiameterTable, FeedSpec, FilterSpec, SizeBinsSpec, VelocitySpec,
 };
-use super::resolve::positive;
 use super::CaseError;
 use crate::scene::{Feed, FeedVelocity, Filter, Kind, Particle, Rect, SizeDistribution};
 
@@ -116,9 +116,7 @@ fn resolve_feed(
 
 fn resolve_diameter(key: &str, d: &DiameterSpec) -> Result<SizeDistribution, CaseError> {
     let t = match d {
-        DiameterSpec::Fixed(v) => {
-            return Ok(SizeDistribution::Fixed(positive(key, *v)?))
-        }
+        DiameterSpec::Fixed(v) => return Ok(SizeDistribution::Fixed(positive(key, *v)?)),
         DiameterSpec::Table(t) => t,
     };
     let sub = |k: &str| format!("{key}.{k}");

@@ -351,7 +351,7 @@ fn picture_tool_snapshot_draws_fed_particles() {
         .iter()
         .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
         .unwrap();
-    // A fed particle (not among the case file's 11 trapping particles), the largest one
+    // A fed particle (not among the case file's trapping particles), the largest one
     // clear of every other disk.
     let case_particles = 11;
     let p = m
