@@ -110,13 +110,7 @@ impl Tracker {
             .filter(|r| r.props.kind == Kind::Moving)
         {
             fed += 1;
-            match r.left_through {
-                Some(crate::scene::Side::Bottom) => left.bottom += 1,
-                Some(crate::scene::Side::Top) => left.top += 1,
-                Some(crate::scene::Side::Left) => left.left += 1,
-                Some(crate::scene::Side::Right) => left.right += 1,
-                None => {}
-            }
+            left.add(r.left_through);
             if self.has_passed(r.props.id) {
                 passed += 1;
                 if let Some(k) = bin_of(r.props.diameter) {

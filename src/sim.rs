@@ -109,13 +109,7 @@ impl Simulation {
         }
         let mut n = LeftBySide::default();
         for r in self.bodies.iter().flat_map(|b| b.particles.records()) {
-            match r.left_through {
-                Some(Side::Bottom) => n.bottom += 1,
-                Some(Side::Top) => n.top += 1,
-                Some(Side::Left) => n.left += 1,
-                Some(Side::Right) => n.right += 1,
-                None => {}
-            }
+            n.add(r.left_through);
         }
         Some(n)
     }

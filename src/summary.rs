@@ -1,6 +1,7 @@
 //! The summary JSON (`--summary FILE`): what was run, and one frame per output interval.
 //! Field names are a contract with users' scripts: add, never rename.
 
+use crate::scene::Side;
 use serde::Serialize;
 
 #[derive(Debug, Clone, Serialize)]
@@ -32,6 +33,19 @@ pub struct LeftBySide {
     pub top: usize,
     pub left: usize,
     pub right: usize,
+}
+
+impl LeftBySide {
+    /// Counts a particle that left through `side` (none: it did not leave through one).
+    pub fn add(&mut self, side: Option<Side>) {
+        match side {
+            Some(Side::Bottom) => self.bottom += 1,
+            Some(Side::Top) => self.top += 1,
+            Some(Side::Left) => self.left += 1,
+            Some(Side::Right) => self.right += 1,
+            None => {}
+        }
+    }
 }
 
 /// One particle in one frame: only the particles in the run at that time appear.

@@ -1,11 +1,10 @@
 //! `[[feeds]]`, `[filter]` and `[summary]` resolved: every number checked against the box
-//! and the particles (docs/case-format.md, "Feeds and the filter").
+//! and the particles (docs/case-format.md, "`[[feeds]]`" and "`[filter]`").
 
-use super::resolve::positive;
 use super::schema::{
     CaseFile, DiameterSpec, DiameterTable, FeedSpec, FilterSpec, SizeBinsSpec, VelocitySpec,
 };
-use super::CaseError;
+use super::{positive, CaseError};
 use crate::scene::{Feed, FeedVelocity, Filter, Kind, Particle, Rect, SizeDistribution};
 
 /// Default number of grade-efficiency bins over the fed size range.

@@ -77,6 +77,18 @@ impl fmt::Display for CaseError {
 
 impl std::error::Error for CaseError {}
 
+/// `v` when it is a finite number > 0; else the error naming `key`.
+fn positive(key: &str, v: f64) -> Result<f64, CaseError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(CaseError::invalid(
+            key,
+            format!("must be a finite number > 0 (got {v})"),
+        ))
+    }
+}
+
 /// Reads, overrides, parses and validates a case file.
 pub fn load(path: &Path, sets: &[String]) -> Result<LoadedCase, CaseError> {
     let name = path.display().to_string();

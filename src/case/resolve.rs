@@ -2,7 +2,7 @@
 //! `[trapping]` / `[moving]` defaults, every number checked, geometry checked.
 
 use super::schema::{self, CaseFile, FluidSpec, KindDefaults, ParticleSpec};
-use super::CaseError;
+use super::{positive, CaseError};
 use crate::scene::{
     ContactModel, ContactParams, DemParams, FluidParams, Kind, Particle, Phase, RapierParams, Rect,
     Scene, Side, SideCondition, Spring, SpringIntegrator, Tether, Walls,
@@ -14,17 +14,6 @@ pub const MAX_FRAMES: f64 = 1.0e6;
 /// Default upper bound of the time step when nothing else limits it [s]
 /// (docs/validation.md, oscillator convergence table).
 pub const DEFAULT_MAX_DT: f64 = 1.0e-3;
-
-pub(super) fn positive(key: &str, v: f64) -> Result<f64, CaseError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(CaseError::invalid(
-            key,
-            format!("must be a finite number > 0 (got {v})"),
-        ))
-    }
-}
 
 fn non_negative(key: &str, v: f64) -> Result<f64, CaseError> {
     if v.is_finite() && v >= 0.0 {
