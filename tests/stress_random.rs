@@ -9,9 +9,6 @@ use common::stress::{run_checked, Stats, DEM_ALLOWED, FAST_FLOW, RAPIER_ALLOWED}
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-/// Consecutive steps a fluid speed may stay over [`FAST_FLOW`].
-const FAST_STEPS: u64 = 2;
-
 #[derive(Debug, Clone)]
 struct RandomDisk {
     slot: usize,
@@ -157,7 +154,9 @@ fn scene_text(s: &RandomScene, end: f64) -> String {
 
 /// A scene a random search found: a light disk (σ = 300) launched at 2.5 m/s up through gas
 /// of density 0.1 into the underside of a falling liquid box, on a 24² grid (the disk 2.3
-/// cells across). Where it strikes, the incompressible liquid takes the impact in one step.
+/// cells across). Where its rim swept a cut cell's liquid into the gas, the cell was left
+/// with less than none, its density negative, and the flow spiked to 193 m/s for a step,
+/// until the sweeps limited a cell's outflow to the liquid it holds.
 const STRIKE: &str = r#"
 [domain]
 size = [1.0, 1.0]
@@ -192,20 +191,77 @@ velocity = [2.929716526797991, 2.117677708778227]
 "#;
 
 #[test]
-fn a_disk_striking_the_liquid_spikes_the_flow_for_a_step_only() {
+fn a_disk_striking_the_liquid_leaves_the_flow_bounded() {
     let c = sieveflow::case::load_str("strike.toml", STRIKE, &[]).unwrap();
     let (sim, st, r) = run_checked(&c, |_| {});
     eprintln!(
-        "strike: largest fluid speed {:.1} m/s, {} step(s) over {FAST_FLOW} m/s, {:.1} m/s at the end, volume drift {:.1e}",
+        "strike: largest fluid speed {:.1} m/s, {:.1} m/s at the end, volume drift {:.1e}",
         st.max_speed,
-        st.longest_fast_streak,
         sim.fluid.as_ref().unwrap().max_speed(),
         st.volume_drift
     );
     r.unwrap();
-    assert!(st.max_speed > FAST_FLOW, "the spike: {st:?}");
-    assert!(st.longest_fast_streak <= FAST_STEPS, "{st:?}");
+    // the disk at 2.5 m/s, the box's fall from 0.4 m at most 2.8 m/s: nothing drives 10 m/s
+    assert!(st.max_speed < 10.0, "{st:?}");
     assert!(st.volume_drift < 1e-10, "{st:?}");
+}
+
+/// Found by the random search: a light disk inside a falling column of liquid whose rim
+/// sweeps a cut cell's liquid through a face more open than the cell's fluid part. Before
+/// the sweeps limited a cell's outflow to the liquid it holds, one such cell was left at
+/// φ = −2.8e-4, its density (gas of 0.1 kg/m³) negative, the pressure solve broke down, and
+/// the step lost 2.4e-6 of the liquid.
+const COLUMN: &str = r#"
+[domain]
+size = [1.0, 1.0]
+gravity = [0, -9.81]
+[time]
+end = 0.1
+output_interval = 0.1
+[contact]
+restitution = 0
+friction = 0
+model = "rapier"
+[fluid]
+cells = [32, 32]
+walls = "free-slip"
+liquid = { density = 1000.0, viscosity = 0 }
+gas = { density = 0.1, viscosity = 0 }
+[[fluid.liquid_boxes]]
+min = [0.0, 0.6690671391847388]
+max = [0.13125257964510342, 1.0]
+[[fluid.liquid_boxes]]
+min = [0.1296772399421514, 0.5953392294978578]
+max = [0.3495023175636686, 0.9518375151623291]
+[[particles]]
+kind = "moving"
+diameter = 0.15872612342700512
+density = 300
+center = [0.23366406856521005, 0.7778625676444479]
+velocity = [-0.7657201519117963, -2.451572725476621]
+[[particles]]
+kind = "moving"
+diameter = 0.08404147263607928
+density = 300
+center = [0.20822811128716556, 0.2]
+velocity = [-2.7816219081589324, -2.205060698050421]
+"#;
+
+#[test]
+fn a_light_disk_in_a_falling_column_keeps_every_cell_s_liquid_and_the_total() {
+    let c = sieveflow::case::load_str("column.toml", COLUMN, &[]).unwrap();
+    let mut least_phi: f64 = 0.0;
+    let (_sim, st, r) = run_checked(&c, |sim| {
+        let f = sim.fluid.as_ref().unwrap();
+        least_phi = f.liquid_fraction().iter().fold(least_phi, |m, &p| m.min(p));
+    });
+    eprintln!(
+        "column: volume drift {:.1e}, least φ {least_phi:.1e}, {} steps",
+        st.volume_drift, st.steps
+    );
+    r.unwrap();
+    assert!(st.volume_drift < 1e-10, "{st:?}");
+    assert!(least_phi > -1e-10, "least φ {least_phi}");
 }
 
 fn check_random_scene(s: &RandomScene) -> Result<Stats, TestCaseError> {
@@ -236,13 +292,11 @@ fn check_random_scene(s: &RandomScene) -> Result<Stats, TestCaseError> {
         )));
     }
     // Not a physical bound: a falling liquid box drives the gas through gaps a cell wide
-    // (up to 24 m/s), and a disk striking the liquid spikes the speed for a step (up to
-    // 190 m/s: `a_disk_striking_the_liquid_spikes_the_flow_for_a_step_only`); a blow-up
-    // stays above it.
-    if st.longest_fast_streak > FAST_STEPS {
+    // (up to 24 m/s); a blow-up passes it.
+    if st.max_speed > FAST_FLOW {
         return Err(why(format!(
-            "fluid speed over {FAST_FLOW} m/s for {} steps (largest {} m/s)",
-            st.longest_fast_streak, st.max_speed
+            "fluid speed {} m/s over {FAST_FLOW} m/s",
+            st.max_speed
         )));
     }
     let allowed = if s.dem { DEM_ALLOWED } else { RAPIER_ALLOWED };

@@ -311,8 +311,9 @@ impl Vof {
                 });
             }
             Some(s) => {
-                // serial: one pass of a few operations per cell, and only with particles
+                // serial: passes of a few operations per cell, and only with particles
                 let face_solid = if along_x { s.u_face } else { s.v_face };
+                limit_outflow(g, &mut flux, s.liquid, along_x);
                 for j in 0..ny {
                     for i in 0..nx {
                         let (m, p) = if along_x {
@@ -384,6 +385,35 @@ impl Vof {
         self.sweep(g, phi, second, dt, !x_first, boundary, solids.as_mut());
         self.last_x_first = x_first;
         self.x_first = !x_first;
+    }
+}
+
+/// No cell gives more liquid through its two faces of a sweep than it holds: where a
+/// face is more open than its donor's fluid part (a cut cell, or a cell whose fluid part
+/// the other sweep carried below 1), the donor fraction φ = ψ / (1 − α)* over the whole
+/// face can take more than the ψ the donor has. Both outflows are then scaled down to ψ,
+/// so ψ stays ≥ 0 and the density the projection reads stays positive. A cell wholly
+/// fluid never hits this: its two outgoing slabs are disjoint parts of its own liquid.
+fn limit_outflow(g: &Grid, flux: &mut [f64], liquid: &[f64], along_x: bool) {
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let (m, p) = if along_x {
+                (g.u(i, j), g.u(i + 1, j))
+            } else {
+                (g.v(i, j), g.v(i, j + 1))
+            };
+            let out = flux[p].max(0.0) - flux[m].min(0.0);
+            let held = liquid[g.c(i, j)].max(0.0);
+            if out > held {
+                let scale = held / out;
+                if flux[p] > 0.0 {
+                    flux[p] *= scale;
+                }
+                if flux[m] < 0.0 {
+                    flux[m] *= scale;
+                }
+            }
+        }
     }
 }
 

@@ -7,9 +7,8 @@ use sieveflow::contact::Partner;
 use sieveflow::fluid::Fluid;
 use sieveflow::sim::{Simulation, Stop};
 
-/// A fluid speed no flow of these scenes keeps [m/s]: over twenty times the free fall
-/// from the top of the 1 m box (4.4 m/s), passed only for a step where a disk strikes the
-/// liquid.
+/// A fluid speed no flow of these scenes reaches [m/s]: over twenty times the free fall
+/// from the top of the 1 m box (4.4 m/s); a blow-up passes it.
 pub const FAST_FLOW: f64 = 100.0;
 
 /// What a run did, measured after every step.
@@ -27,10 +26,6 @@ pub struct Stats {
     pub max_speed: f64,
     /// Largest speed at the centre of a liquid cell (φ > ½) [m/s].
     pub max_liquid_speed: f64,
-    /// The most consecutive steps with a fluid speed over [`FAST_FLOW`], and the current
-    /// streak: an impact spikes for a step, a blow-up stays up.
-    pub longest_fast_streak: u64,
-    fast_streak: u64,
     /// Largest particle speed [m/s].
     pub max_particle_speed: f64,
     /// Largest distance of a trapping particle from its anchor [m].
@@ -83,14 +78,7 @@ impl Stats {
             if p0 > 0.0 {
                 self.volume_drift = self.volume_drift.max((p - p0).abs() / p0);
             }
-            let speed = f.max_speed();
-            self.max_speed = self.max_speed.max(speed);
-            self.fast_streak = if speed > FAST_FLOW {
-                self.fast_streak + 1
-            } else {
-                0
-            };
-            self.longest_fast_streak = self.longest_fast_streak.max(self.fast_streak);
+            self.max_speed = self.max_speed.max(f.max_speed());
             self.max_liquid_speed = self.max_liquid_speed.max(f.max_liquid_speed());
         }
         self.steps = sim.steps;
