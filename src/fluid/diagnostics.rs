@@ -98,9 +98,13 @@ impl Fluid {
         m
     }
 
-    /// A diagnosis when the flow went unstable: the first non-finite value, or a speed
-    /// beyond `speed_limit`, naming the quantity and the face or cell.
+    /// A diagnosis when the flow went unstable: the first non-finite value, a speed beyond
+    /// `speed_limit`, or a pressure solve that broke down, naming the quantity and the face
+    /// or cell.
     pub fn diagnose(&self, speed_limit: f64) -> Option<String> {
+        if self.pressure.last_shortfall > PRESSURE_BREAKDOWN {
+            return Some(self.pressure_breakdown());
+        }
         // Fast path, every step: one branch-free pass (a NaN fails `<=`, and a non-finite
         // φ or p makes its sum non-finite); the scan that names the place runs only when
         // something is wrong.
@@ -142,4 +146,28 @@ impl Fluid {
         }
         None
     }
+
+    /// What a broken-down pressure solve found: its residual, and the least mixture density
+    /// (the projection's operator is positive only while every density is).
+    fn pressure_breakdown(&self) -> String {
+        let rho = self.mixture_density();
+        let (c, least) =
+            rho.iter().enumerate().fold(
+                (0, f64::INFINITY),
+                |m, (c, &r)| if r < m.1 { (c, r) } else { m },
+            );
+        let g = &self.grid;
+        format!(
+            "the pressure solve broke down: residual {:e} of its right-hand side after {} iterations (tolerance {:e}); least mixture density {least:e} kg/m³ in cell ({}, {})",
+            self.pressure.last_residual,
+            self.pressure.last_iterations,
+            self.pressure.tolerance,
+            c % g.nx,
+            c / g.nx
+        )
+    }
 }
+
+/// A solve that ends this many times above its residual target broke down (a converging
+/// one ends at or below it, or a few times above after the most iterations).
+const PRESSURE_BREAKDOWN: f64 = 1e3;

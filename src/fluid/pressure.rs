@@ -310,6 +310,8 @@ pub struct Pressure {
     dirichlet: bool,
     pub last_iterations: usize,
     pub last_residual: f64,
+    /// The last solve's final residual over its target (≤ 1: converged).
+    pub last_shortfall: f64,
 }
 
 const SMOOTH: usize = 2;
@@ -346,6 +348,7 @@ impl Pressure {
             dirichlet: false,
             last_iterations: 0,
             last_residual: 0.0,
+            last_shortfall: 0.0,
         }
     }
 
@@ -669,6 +672,7 @@ impl Pressure {
         });
         self.last_iterations = it;
         self.last_residual = if norm_b > 0.0 { rr / norm_b } else { rr };
+        self.last_shortfall = if target > 0.0 { rr / target } else { 0.0 };
         it
     }
 }
@@ -834,5 +838,31 @@ mod tests {
         let it = p.solve(&rhs, &mut x);
         assert!(p.last_residual <= 1e-10, "residual {}", p.last_residual);
         assert!(it < 40, "{it} iterations");
+    }
+
+    /// A density field with one negative cell (what a cut cell left with φ < 0 in a light
+    /// gas made) is not a positive operator: the solve must end far above its target, where
+    /// `Fluid::diagnose` sees it; the same field with the cell positive converges.
+    #[test]
+    fn a_negative_density_shows_as_a_shortfall() {
+        let (nx, ny) = (32, 32);
+        let rhs: Vec<f64> = (0..nx * ny)
+            .map(|k| ((k * 7919) % 101) as f64 - 50.0)
+            .collect();
+        let mut shortfall = |bad: f64| {
+            let mut rho: Vec<f64> = (0..nx * ny)
+                .map(|k| if k / nx < 12 { 1000.0 } else { 0.1 })
+                .collect();
+            rho[13 * nx + 4] = bad;
+            let mut p = Pressure::new(nx, ny, 3e-8);
+            p.set_coefficients(&rho);
+            p.update_hierarchy();
+            let mut x = vec![0.0; nx * ny];
+            p.solve(&rhs, &mut x);
+            p.last_shortfall
+        };
+        let (good, negative) = (shortfall(0.1), shortfall(-0.18));
+        assert!(good <= 1.0, "positive densities: shortfall {good}");
+        assert!(negative > 1e3, "a negative density: shortfall {negative}");
     }
 }
