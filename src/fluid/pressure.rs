@@ -849,7 +849,7 @@ mod tests {
         let rhs: Vec<f64> = (0..nx * ny)
             .map(|k| ((k * 7919) % 101) as f64 - 50.0)
             .collect();
-        let mut shortfall = |bad: f64| {
+        let shortfall = |bad: f64| {
             let mut rho: Vec<f64> = (0..nx * ny)
                 .map(|k| if k / nx < 12 { 1000.0 } else { 0.1 })
                 .collect();

@@ -313,7 +313,7 @@ impl Vof {
             Some(s) => {
                 // serial: passes of a few operations per cell, and only with particles
                 let face_solid = if along_x { s.u_face } else { s.v_face };
-                limit_outflow(g, &mut flux, s.liquid, along_x);
+                limit_outflow(g, &mut flux, phi, s.liquid, along_x);
                 for j in 0..ny {
                     for i in 0..nx {
                         let (m, p) = if along_x {
@@ -388,15 +388,27 @@ impl Vof {
     }
 }
 
-/// No cell gives more liquid through its two faces of a sweep than it holds: where a
-/// face is more open than its donor's fluid part (a cut cell, or a cell whose fluid part
-/// the other sweep carried below 1), the donor fraction φ = ψ / (1 − α)* over the whole
-/// face can take more than the ψ the donor has. Both outflows are then scaled down to ψ,
-/// so ψ stays ≥ 0 and the density the projection reads stays positive. A cell wholly
-/// fluid never hits this: its two outgoing slabs are disjoint parts of its own liquid.
-fn limit_outflow(g: &Grid, flux: &mut [f64], liquid: &[f64], along_x: bool) {
+/// A donor this close to φ = 1 counts as full for `limit_outflow`: φ = ψ / (1 − α)* of a
+/// cut cell with a small fluid part carries round-off far above 1e-12 (a disk resting on
+/// the floor crept 7e-7 m in 0.5 s when such cells were limited, 7.5e-12 m when not).
+const FULL: f64 = 1e-6;
+
+/// No cell gives more liquid through its two faces of a sweep than it holds, unless it is
+/// full: where a face is more open than its donor's fluid part (a cut cell, or a cell whose
+/// fluid part the other sweep carried below 1), the donor fraction φ = ψ / (1 − α)* over
+/// the whole face can take more than the ψ the donor has. Both outflows are then scaled
+/// down to ψ, so ψ stays ≥ 0 and the density the projection reads stays positive. A full
+/// cell (φ = 1) is left alone: its fluid part is overdrawn with its liquid, φ stays 1 and
+/// `displace` settles the deficit, where limiting it would hold liquid back against the
+/// velocity field (a disk settling in liquid at 16 cells per diameter: 1 % slower). A cell
+/// wholly fluid never reaches the limit (its two outgoing slabs are disjoint parts of its
+/// own liquid).
+fn limit_outflow(g: &Grid, flux: &mut [f64], phi: &[f64], liquid: &[f64], along_x: bool) {
     for j in 0..g.ny {
         for i in 0..g.nx {
+            if phi[g.c(i, j)] >= 1.0 - FULL {
+                continue;
+            }
             let (m, p) = if along_x {
                 (g.u(i, j), g.u(i + 1, j))
             } else {
