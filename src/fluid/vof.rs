@@ -389,8 +389,8 @@ impl Vof {
 }
 
 /// A donor this close to φ = 1 counts as full for `limit_outflow`: φ = ψ / (1 − α)* of a
-/// cut cell with a small fluid part carries round-off far above 1e-12 (a disk resting on
-/// the floor crept 7e-7 m in 0.5 s when such cells were limited, 7.5e-12 m when not).
+/// cut cell with a small fluid part carries round-off far above 1e-12 (limiting such cells
+/// lets a disk resting on the floor creep 7e-7 m in 0.5 s, against 7.5e-12 m).
 const FULL: f64 = 1e-6;
 
 /// No cell gives more liquid through its two faces of a sweep than it holds, unless it is
