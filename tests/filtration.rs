@@ -211,7 +211,7 @@ size_bins = [0.0055, 0.0075, 0.0095, 0.0115, 0.0125]
         "d50 {d50:?} m does not grow as k falls (1e7, 1.5e4, 6e3 N/m²)"
     );
     // The rigid sieve holds more of the near-gap sizes than either soft one. Between the two
-    // soft ones (1.0 and 1.5 mm of give) the bin's 7–8 particles cannot tell: one particle
+    // soft ones (about 1 mm of give each) the bin's 7–8 particles cannot tell: one particle
     // is 0.13 of the efficiency, so their order is counting noise (docs/validation.md).
     assert!(
         near_gap[0] > near_gap[1] && near_gap[0] > near_gap[2],

@@ -7,8 +7,9 @@ use sieveflow::contact::Partner;
 use sieveflow::fluid::Fluid;
 use sieveflow::sim::{Simulation, Stop};
 
-/// A fluid speed no flow of these scenes reaches [m/s]: over twenty times the free fall
-/// from the top of the 1 m box (4.4 m/s); a blow-up passes it.
+/// A fluid speed no flow of these scenes should reach [m/s]: over twenty times the free
+/// fall from the top of the 1 m box (4.4 m/s); a blow-up passes it (docs/validation.md
+/// names the one random scene found above it).
 pub const FAST_FLOW: f64 = 100.0;
 
 /// What a run did, measured after every step.
