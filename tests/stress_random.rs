@@ -154,9 +154,9 @@ fn scene_text(s: &RandomScene, end: f64) -> String {
 
 /// A scene a random search found: a light disk (σ = 300) launched at 2.5 m/s up through gas
 /// of density 0.1 into the underside of a falling liquid box, on a 24² grid (the disk 2.3
-/// cells across). Where its rim swept a cut cell's liquid into the gas, the cell was left
-/// with less than none, its density negative, and the flow spiked to 193 m/s for a step,
-/// until the sweeps limited a cell's outflow to the liquid it holds.
+/// cells across). Without the sweeps' limit on a cell's outflow, its rim sweeps a cut cell's
+/// liquid into the gas until the cell holds less than none, its density turns negative, and
+/// the flow spikes to 193 m/s for a step.
 const STRIKE: &str = r#"
 [domain]
 size = [1.0, 1.0]
@@ -207,10 +207,10 @@ fn a_disk_striking_the_liquid_leaves_the_flow_bounded() {
 }
 
 /// Found by the random search: a light disk inside a falling column of liquid whose rim
-/// sweeps a cut cell's liquid through a face more open than the cell's fluid part. Before
-/// the sweeps limited a cell's outflow to the liquid it holds, one such cell was left at
-/// φ = −2.8e-4, its density (gas of 0.1 kg/m³) negative, the pressure solve broke down, and
-/// the step lost 2.4e-6 of the liquid.
+/// sweeps a cut cell's liquid through a face more open than the cell's fluid part. Without
+/// the sweeps' limit on a cell's outflow, one such cell is left at φ = −2.8e-4, its density
+/// (gas of 0.1 kg/m³) negative: the pressure solve breaks down and the step loses 2.4e-6 of
+/// the liquid.
 const COLUMN: &str = r#"
 [domain]
 size = [1.0, 1.0]
@@ -253,7 +253,7 @@ fn a_light_disk_in_a_falling_column_keeps_every_cell_s_liquid_and_the_total() {
     let mut least_phi: f64 = 0.0;
     let (_sim, st, r) = run_checked(&c, |sim| {
         let f = sim.fluid.as_ref().unwrap();
-        least_phi = f.liquid_fraction().iter().fold(least_phi, |m, &p| m.min(p));
+        least_phi = least_phi.min(f.phi_range().0);
     });
     eprintln!(
         "column: volume drift {:.1e}, least φ {least_phi:.1e}, {} steps",
