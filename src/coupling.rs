@@ -12,6 +12,13 @@
 //!   heavy fluid moving with the body, its pressure gives Eq. 4, and the field it leaves
 //!   is divergence-free, so φ is always advected by a solenoidal velocity (docs/method.md,
 //!   steps 3–7, with step 6 moved ahead of the projection: one pressure solve per step).
+//! - The rim's momentum, with `Scene::rim_momentum`: the blend also moves the liquid in
+//!   the fluid part of each cut face, by α_f (u_rigid − u*), and the momentum it takes from
+//!   that liquid, Σ (1 − α_f) ρ_fluid α_f (u* − u_rigid) h², goes to the disk (action and
+//!   reaction): Eq. 4 sees only the solid part's accelerations, and without this the
+//!   liquid loses momentum to the disk that the disk never receives. Shared as in an
+//!   inelastic exchange, m/(m + m_rim), so a disk lighter than the liquid its blend moves
+//!   cannot overshoot it (docs/method.md, "The rim's momentum, added to Eq. 4").
 
 use crate::contact::Bodies;
 use crate::fluid::Fluid;
@@ -51,18 +58,27 @@ struct Footprint {
     cells: Vec<(usize, f64)>,
     u_faces: Vec<(usize, f64)>,
     v_faces: Vec<(usize, f64)>,
+    /// The momentum per time the last blend took from the liquid in the cut faces, and its
+    /// moment about the centre ([N, N, N m] per unit depth): added to Eq. 4.
+    rim: [f64; 3],
+    /// The liquid mass the last blend moved, Σ (1 − α_f) ρ_f α_f h², in x and y, and its
+    /// moment of inertia about the centre [kg, kg, kg m² per unit depth].
+    rim_mass: [f64; 3],
 }
 
 /// One footprint per slot of the particle store.
 #[derive(Serialize, Deserialize)]
 pub struct Coupling {
     footprints: Vec<Footprint>,
+    /// Add the rim's momentum to Eq. 4 (`Scene::rim_momentum`).
+    rim_momentum: bool,
 }
 
 impl Coupling {
-    pub fn new(bodies: &Bodies) -> Self {
+    pub fn new(bodies: &Bodies, rim_momentum: bool) -> Self {
         Coupling {
             footprints: (0..bodies.len()).map(|_| Footprint::default()).collect(),
+            rim_momentum,
         }
     }
 
@@ -86,6 +102,8 @@ impl Coupling {
             cells: Vec::with_capacity(most),
             u_faces: Vec::with_capacity(most),
             v_faces: Vec::with_capacity(most),
+            rim: [0.0; 3],
+            rim_mass: [0.0; 3],
         });
         let all: usize = self.footprints.iter().map(|f| f.cells.capacity()).sum();
         let solids = fluid.solids_mut();
@@ -239,15 +257,30 @@ impl Coupling {
         [fx, fy, torque]
     }
 
-    /// Eq. 4 (and, with viscosity, the torque) for every disk, handed to the bodies; uses
-    /// the footprints of the last `rasterize` and the accelerations of the projection.
+    /// Eq. 4 and the rim's momentum (and, with viscosity, the torque) for every disk,
+    /// handed to the bodies; uses the footprints of the last `rasterize`, the blend of
+    /// `impose_rigid_velocity` and the accelerations of the projection.
     pub fn fluid_forces(&self, fluid: &Fluid, bodies: &mut Bodies, dt: f64) {
         let viscous = fluid.viscous_increments().map(|(du, dv)| (du, dv, dt));
-        for k in 0..self.footprints.len() {
+        for (k, fp) in self.footprints.iter().enumerate() {
             let [fx, fy, torque] = self.integrate(k, fluid, bodies, viscous);
+            let p = bodies.particles.props(k);
+            // the disk's share of the exchange with the liquid its blend moved
+            let share = |i: usize, own: f64| own / (own + fp.rim_mass[i]);
+            let [rx, ry, rim_torque] = [
+                fp.rim[0] * share(0, p.mass),
+                fp.rim[1] * share(1, p.mass),
+                fp.rim[2] * share(2, p.inertia),
+            ];
             // a pressure through a disk's centre exerts no torque: only the viscous one counts
-            let torque = if viscous.is_some() { torque } else { 0.0 };
-            bodies.particles.set_fluid_force(k, [fx, fy, torque]);
+            let torque = if viscous.is_some() {
+                torque + rim_torque
+            } else {
+                0.0
+            };
+            bodies
+                .particles
+                .set_fluid_force(k, [fx + rx, fy + ry, torque]);
         }
     }
 
@@ -255,25 +288,53 @@ impl Coupling {
     /// u_rigid from the disk's free-motion velocity at the end of the step
     /// (`Bodies::free_velocity`). Called between the prediction and the projection: the
     /// projection then adds to the solid the same pressure acceleration Eq. 4 gives the
-    /// body, and what it leaves is divergence-free.
-    pub fn impose_rigid_velocity(&self, bodies: &Bodies, fluid: &mut Fluid, dt: f64) {
+    /// body, and what it leaves is divergence-free. Keeps the momentum per time the blend
+    /// takes from the liquid in each face's fluid part, (1 − α_f) ρ_f α_f (u* − u_rigid) h²
+    /// / Δt with ρ_f the mean fluid density of the face's two cells, for `fluid_forces`.
+    pub fn impose_rigid_velocity(&mut self, bodies: &Bodies, fluid: &mut Fluid, dt: f64) {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
-        let (u, v) = fluid.u_faces_mut();
-        for (k, fp) in self.footprints.iter().enumerate() {
+        let per_time = g.cell_area() / dt;
+        let rim_on = self.rim_momentum;
+        let (u, v, rho) = fluid.u_faces_and_fluid_density();
+        for (k, fp) in self.footprints.iter_mut().enumerate() {
             let s = bodies.state(k);
             let [vx, vy, omega] = bodies.free_velocity(k, dt);
+            let [mut px, mut py, mut moment] = [0.0; 3];
+            let [mut mx, mut my, mut inertia] = [0.0; 3];
             for &(f, a) in &fp.u_faces {
-                let j = f / (nx + 1);
+                let (i, j) = (f % (nx + 1), f / (nx + 1));
                 let y = (j as f64 + 0.5) * h;
                 let rigid = vx - omega * (y - s.y);
+                if rim_on {
+                    // (1 − α_f) ρ_f: the face's fluid part, mass per h²
+                    let fluid_part = (1.0 - a) * 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);
+                    let taken = fluid_part * a * (u[f] - rigid);
+                    px += taken;
+                    moment -= (y - s.y) * taken;
+                    mx += fluid_part * a;
+                    inertia += fluid_part * a * (y - s.y).powi(2);
+                }
                 u[f] = (1.0 - a) * u[f] + a * rigid;
             }
             for &(f, a) in &fp.v_faces {
-                let i = f % nx;
+                let (i, j) = (f % nx, f / nx);
                 let x = (i as f64 + 0.5) * h;
                 let rigid = vy + omega * (x - s.x);
+                if rim_on {
+                    let fluid_part = (1.0 - a) * 0.5 * (rho[g.c(i, j - 1)] + rho[g.c(i, j)]);
+                    let taken = fluid_part * a * (v[f] - rigid);
+                    py += taken;
+                    moment += (x - s.x) * taken;
+                    my += fluid_part * a;
+                    inertia += fluid_part * a * (x - s.x).powi(2);
+                }
                 v[f] = (1.0 - a) * v[f] + a * rigid;
+            }
+            if rim_on {
+                fp.rim = [px * per_time, py * per_time, moment * per_time];
+                let area = g.cell_area();
+                fp.rim_mass = [mx * area, my * area, inertia * area];
             }
         }
     }

@@ -32,6 +32,9 @@ pub struct Scene {
     /// Each summary frame lists the particles in the run (`summary.particles`; off by
     /// default with feeds, so a long fed run keeps a readable summary).
     pub summary_particles: bool,
+    /// Eq. 4 takes in the momentum the rigid-velocity blend takes from the liquid in the
+    /// disks' cut faces (`solver.rim_momentum`; coupling.rs).
+    pub rim_momentum: bool,
 }
 
 impl Scene {
@@ -319,14 +322,53 @@ impl Side {
     }
 }
 
+/// How an inflow's speed varies across its span.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum InflowProfile {
+    /// The same speed everywhere.
+    #[default]
+    Uniform,
+    /// Plane Poiseuille: 6 U ξ (1 − ξ) at the fraction ξ across the span, zero at its ends
+    /// and 1.5 U in its middle (a channel's fully developed laminar flow).
+    Parabolic,
+}
+
+impl InflowProfile {
+    /// The profile's mean over [a, b] ⊂ [0, 1] (fractions across the span), in units of
+    /// the mean speed U.
+    pub fn mean_over(self, a: f64, b: f64) -> f64 {
+        match self {
+            InflowProfile::Uniform => 1.0,
+            // ∫ 6ξ(1 − ξ) dξ = 3ξ² − 2ξ³
+            InflowProfile::Parabolic => {
+                let primitive = |x: f64| 3.0 * x * x - 2.0 * x * x * x;
+                (primitive(b) - primitive(a)) / (b - a)
+            }
+        }
+    }
+
+    /// The largest speed across the span over the mean.
+    pub fn peak(self) -> f64 {
+        match self {
+            InflowProfile::Uniform => 1.0,
+            InflowProfile::Parabolic => 1.5,
+        }
+    }
+}
+
 /// One side of the box, for the fluid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum SideCondition {
     /// Closed (its slip from `FluidParams::walls`).
     Wall,
-    /// Liquid enters at `velocity` [m/s] normal to the side through `span` [m, along the
-    /// side from its lower or left end]; the rest of the side is a wall.
-    Inflow { velocity: f64, span: [f64; 2] },
+    /// Liquid enters at the mean speed `velocity` [m/s] normal to the side through `span`
+    /// [m, along the side from its lower or left end], with the speed across the span
+    /// `profile` gives; the rest of the side is a wall.
+    Inflow {
+        velocity: f64,
+        span: [f64; 2],
+        profile: InflowProfile,
+    },
     /// Open to the atmosphere: gauge pressure 0, zero normal derivative of the velocity.
     Open,
     /// Open onto a still reservoir whose surface stands at `level` [m]: hydrostatic

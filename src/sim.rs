@@ -68,7 +68,7 @@ impl Simulation {
             .map(|f| Fluid::new(f, scene.size, scene.gravity));
         let mut coupling = None;
         if let (Some(f), Some(b)) = (fluid.as_mut(), bodies.as_ref()) {
-            let mut c = Coupling::new(b);
+            let mut c = Coupling::new(b, scene.rim_momentum);
             c.rasterize(b, f);
             f.solids_placed();
             f.reset_initial_volume();
@@ -102,7 +102,10 @@ impl Simulation {
             filter.admitted(id);
         }
         if let Some(fluid) = &mut self.fluid {
-            let coupling = self.coupling.get_or_insert_with(|| Coupling::new(bodies));
+            let rim_momentum = scene.rim_momentum;
+            let coupling = self
+                .coupling
+                .get_or_insert_with(|| Coupling::new(bodies, rim_momentum));
             if coupling.len() < bodies.len() {
                 coupling.inserted(bodies, fluid);
             }
@@ -213,7 +216,7 @@ impl Simulation {
                 fluid.predict(dt); // Eq. 3 (φ by the solenoidal uⁿ), then Eq. 2 without pressure → u*
                 coupling.impose_rigid_velocity(bodies, fluid, dt); // the solids' free motion on u*
                 fluid.project(dt); // Eq. 1: ∇·((1/ρ)∇p) = ∇·u*/Δt, solids as heavy fluid
-                coupling.fluid_forces(fluid, bodies, dt); // Eq. 4
+                coupling.fluid_forces(fluid, bodies, dt); // Eq. 4, with the momentum the blend took from the rim
                 bodies.advance(dt); // Eqs. 5–9 (rapier: contacts; Eq. 7 springs)
                 coupling.rasterize(bodies, fluid); // α, mixture ρ at the new positions
                 fluid.solids_moved(); // the liquid the solids now cover moves aside

@@ -26,7 +26,7 @@ fn fresh_solid_fraction(sim: &Simulation) -> Vec<f64> {
     let solids = fluid.solids_mut();
     solids.cell.fill(0.0);
     solids.mass.fill(0.0);
-    Coupling::new(bodies).rasterize(bodies, &mut fluid);
+    Coupling::new(bodies, false).rasterize(bodies, &mut fluid);
     fluid.solid_fraction().to_vec()
 }
 

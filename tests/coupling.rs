@@ -340,3 +340,30 @@ fn liquid_volume_is_conserved_with_two_hundred_disks_carried_into_the_porous_wal
     assert!(worst < 1e-10, "liquid volume drift {worst:e}");
     assert!(outside < 1e-9, "φ outside [0, 1] by {outside:e}");
 }
+
+/// Drag coefficient 2F_x/(ρU²d) of cases/cylinder_re20.toml's fixed cylinder after `end`
+/// seconds at 7.8 cells per diameter.
+fn cylinder_drag(rim_momentum: bool, end: f64) -> f64 {
+    let rim = format!("solver.rim_momentum={rim_momentum}");
+    let end = format!("time.end={end}");
+    let loaded = common::load("cylinder_re20", &["fluid.cells=[172, 32]", &rim, &end]);
+    let (_, frames) = common::run(&loaded);
+    let f = frames.last().unwrap().particles[0];
+    2.0 * f.fx.unwrap() / (1000.0 * 0.2 * 0.2 * 0.1)
+}
+
+#[test]
+fn a_fixed_cylinder_feels_the_benchmark_drag_with_the_rim_momentum() {
+    // Schäfer & Turek (1996), 2D-1 (Re = 20): C_D in [5.57, 5.59]. Measured at 7.8 cells
+    // per diameter (docs/validation.md, "Flow around a cylinder"): 4.14 from Eq. 4 alone,
+    // 6.11 with the rim's momentum, which converges to the reference with the grid.
+    let reference = 5.58;
+    let alone = cylinder_drag(false, 2.0);
+    let with_rim = cylinder_drag(true, 2.0);
+    eprintln!("C_D at 7.8 cells per diameter: {alone:.4} (Eq. 4 alone), {with_rim:.4} (with the rim's momentum), reference {reference}");
+    assert!(
+        (with_rim - reference).abs() < 0.12 * reference,
+        "with the rim's momentum C_D = {with_rim}"
+    );
+    assert!((with_rim - reference).abs() < (alone - reference).abs());
+}

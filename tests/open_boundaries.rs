@@ -15,8 +15,9 @@ mod common;
 /// A channel H = 1 cm high, 4 H long, full of liquid (ν = 1e-4 m²/s), no-slip floor and
 /// lid, a uniform inflow U = 1 cm/s on the left (Re = UH/ν = 1: developed within about
 /// 0.6 H), open on the right; run to t = 1.2 H²/ν, when the slowest transient mode,
-/// e^(−π²νt/H²), is down to 7e-6. `n` cells across.
-fn poiseuille(n: usize) -> (f64, f64, f64) {
+/// e^(−π²νt/H²), is down to 7e-6. `n` cells across; `profile` the inflow's; the profile
+/// error read at x = `station` · H.
+fn poiseuille(n: usize, profile: &str, station: f64) -> (f64, f64, f64) {
     let (h_ch, u_mean, mu, rho) = (0.01, 0.01, 0.1, 1000.0);
     let text = format!(
         "[domain]\nsize = [{}, {h_ch}]\ngravity = [0.0, 0.0]\n\
@@ -24,7 +25,7 @@ fn poiseuille(n: usize) -> (f64, f64, f64) {
          [fluid]\ncells = [{}, {n}]\nwalls = \"no-slip\"\n\
          liquid = {{ density = {rho}, viscosity = {mu} }}\ngas = {{ density = 1.0, viscosity = 1e-5 }}\n\
          [[fluid.liquid_boxes]]\nmin = [0.0, 0.0]\nmax = [{}, {h_ch}]\n\
-         [fluid.boundaries]\nleft = {{ kind = \"inflow\", velocity = {u_mean} }}\nright = {{ kind = \"open\" }}\n",
+         [fluid.boundaries]\nleft = {{ kind = \"inflow\", velocity = {u_mean}, profile = \"{profile}\" }}\nright = {{ kind = \"open\" }}\n",
         4.0 * h_ch,
         1.2 * h_ch * h_ch / (mu / rho),
         4 * n,
@@ -34,8 +35,8 @@ fn poiseuille(n: usize) -> (f64, f64, f64) {
     let (sim, _) = common::run(&loaded);
     let f = sim.fluid.as_ref().unwrap();
     let g = *f.grid();
-    // the u-faces at x = 3 H (developed, one H from the outlet)
-    let i = 3 * n;
+    // the u-faces at the station
+    let i = (station * n as f64).round() as usize;
     let peak = 1.5 * u_mean;
     let mut err: f64 = 0.0;
     for j in 0..n {
@@ -53,8 +54,9 @@ fn poiseuille(n: usize) -> (f64, f64, f64) {
 
 #[test]
 fn plane_poiseuille_flow_matches_the_parabola_at_second_order() {
-    let (e16, g16, _) = poiseuille(16);
-    let (e32, g32, steps) = poiseuille(32);
+    // at x = 3 H (developed, one H from the outlet)
+    let (e16, g16, _) = poiseuille(16, "uniform", 3.0);
+    let (e32, g32, steps) = poiseuille(32, "uniform", 3.0);
     let order = (e16 / e32).log2();
     eprintln!(
         "Poiseuille: profile error / peak {e16:.3e} (16 across), {e32:.3e} (32, {steps} steps), \
@@ -66,10 +68,32 @@ fn plane_poiseuille_flow_matches_the_parabola_at_second_order() {
 }
 
 #[test]
+fn a_parabolic_inflow_enters_as_the_developed_profile() {
+    // Half a channel height from the inlet, a uniform inflow is still developing; the
+    // parabolic one is the developed flow already, to the grid's own error.
+    let (uniform, _, _) = poiseuille(16, "uniform", 0.5);
+    let (parabolic, g, _) = poiseuille(16, "parabolic", 0.5);
+    eprintln!(
+        "at 0.5 H from the inlet, 16 across: profile error / peak {uniform:.3e} (uniform inflow), \
+         {parabolic:.3e} (parabolic); dp/dx error {g:.2e}"
+    );
+    // measured 3.6e-3 (uniform: 3.6e-2); the developed channel's own error at 16 across,
+    // 3 H downstream, is 3.85e-3 of the peak
+    assert!(
+        parabolic < 0.01,
+        "parabolic inflow: profile error {parabolic:.3e}"
+    );
+    assert!(
+        uniform > 5.0 * parabolic,
+        "the uniform inflow developed by 0.5 H?"
+    );
+}
+
+#[test]
 #[ignore = "long (about a minute): 64 cells across, 39 000 steps"]
 fn plane_poiseuille_flow_at_64_cells_across() {
-    let (e32, _, _) = poiseuille(32);
-    let (e64, g64, steps) = poiseuille(64);
+    let (e32, _, _) = poiseuille(32, "uniform", 3.0);
+    let (e64, g64, steps) = poiseuille(64, "uniform", 3.0);
     let order = (e32 / e64).log2();
     eprintln!("Poiseuille 64 across: error {e64:.3e} ({steps} steps), order 32→64 {order:.2}, dp/dx {g64:.2e}");
     assert!(order > 1.8 && g64.abs() < 0.02);
@@ -276,6 +300,14 @@ fn bad_boundaries_are_refused_naming_the_key() {
     refused(
         &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, span = [0.1, 0.11] }}\n"),
         &["left.span", "narrower than one cell"],
+    );
+    refused(
+        &format!("{open}left = {{ kind = \"inflow\", velocity = 0.3, profile = \"plug\" }}\n"),
+        &["fluid.boundaries.left.profile", "parabolic"],
+    );
+    refused(
+        "top = { kind = \"open\", profile = \"parabolic\" }\n",
+        &["top.profile", "takes no"],
     );
     refused(
         "top = { kind = \"open\", velocity = 1.0 }\n",

@@ -4,8 +4,8 @@
 use super::schema::{self, CaseFile, FluidSpec, KindDefaults, ParticleSpec};
 use super::{positive, CaseError};
 use crate::scene::{
-    ContactModel, ContactParams, DemParams, FluidParams, Kind, Particle, Phase, RapierParams, Rect,
-    Scene, Side, SideCondition, Spring, SpringIntegrator, Tether, Walls,
+    ContactModel, ContactParams, DemParams, FluidParams, InflowProfile, Kind, Particle, Phase,
+    RapierParams, Rect, Scene, Side, SideCondition, Spring, SpringIntegrator, Tether, Walls,
 };
 
 /// Largest number of output frames a case may ask for (they are all held for the summary).
@@ -163,6 +163,7 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         }
     };
     Ok(Scene {
+        rim_momentum: file.solver.rim_momentum,
         title: file.title.clone().unwrap_or_default(),
         size,
         gravity,
@@ -544,6 +545,7 @@ fn resolve_boundaries(
                 for (k, given) in [
                     ("velocity", s.velocity.is_some()),
                     ("span", s.span.is_some()),
+                    ("profile", s.profile.is_some()),
                     ("level", s.level.is_some()),
                 ] {
                     if given {
@@ -554,8 +556,16 @@ fn resolve_boundaries(
             }
             schema::SideKind::Inflow => {
                 if s.level.is_some() {
-                    return refuse("level", "inflow", "an inflow takes `velocity` and `span`");
+                    return refuse(
+                        "level",
+                        "inflow",
+                        "an inflow takes `velocity`, `span` and `profile`",
+                    );
                 }
+                let profile = match s.profile {
+                    None | Some(schema::InflowProfileSpec::Uniform) => InflowProfile::Uniform,
+                    Some(schema::InflowProfileSpec::Parabolic) => InflowProfile::Parabolic,
+                };
                 let Some(velocity) = s.velocity else {
                     return Err(CaseError::invalid(
                         &key("velocity"),
@@ -563,15 +573,17 @@ fn resolve_boundaries(
                     ));
                 };
                 positive(&key("velocity"), velocity)?;
-                let largest = cfl * h / max_dt;
+                // the profile's peak is what the CFL limit sees
+                let largest = cfl * h / max_dt / profile.peak();
                 if velocity > largest {
+                    let peak = velocity * profile.peak();
                     return Err(CaseError::invalid(
                         &key("velocity"),
                         format!(
-                            "{velocity} m/s alone breaks the CFL limit at time.max_dt = {max_dt} s \
+                            "{velocity} m/s (peak {peak} m/s) alone breaks the CFL limit at time.max_dt = {max_dt} s \
                              (cells of {h:.4e} m, fluid.cfl = {cfl}): give at most {largest:.4e} m/s, \
                              or time.max_dt <= {:.4e} s",
-                            cfl * h / velocity
+                            cfl * h / peak
                         ),
                     ));
                 }
@@ -593,12 +605,17 @@ fn resolve_boundaries(
                         ),
                     ));
                 }
-                SideCondition::Inflow { velocity, span }
+                SideCondition::Inflow {
+                    velocity,
+                    span,
+                    profile,
+                }
             }
             schema::SideKind::Open => {
                 for (k, given) in [
                     ("velocity", s.velocity.is_some()),
                     ("span", s.span.is_some()),
+                    ("profile", s.profile.is_some()),
                 ] {
                     if given {
                         return refuse(

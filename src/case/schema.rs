@@ -278,6 +278,10 @@ pub struct SolverSpec {
     /// F/(m_eff (2π f)²): 0.55 mm per disk weight at 30 Hz, whatever the disk size.
     #[serde(default)]
     pub rapier_contact_frequency: Option<f64>,
+    /// Add to Eq. 4 the momentum the rigid-velocity blend takes from the liquid in the cut
+    /// faces (docs/method.md, "The rim's momentum, added to Eq. 4").
+    #[serde(default)]
+    pub rim_momentum: bool,
 }
 
 fn default_rapier_substeps() -> usize {
@@ -290,6 +294,7 @@ impl Default for SolverSpec {
             spring: SpringIntegrator::Exact,
             rapier_substeps: default_rapier_substeps(),
             rapier_contact_frequency: None,
+            rim_momentum: false,
         }
     }
 }
@@ -354,6 +359,14 @@ pub enum SideKind {
     Open,
 }
 
+/// An inflow's `profile`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InflowProfileSpec {
+    Uniform,
+    Parabolic,
+}
+
 /// One side: `kind`, and the keys that kind takes (checked in `resolve`).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -363,6 +376,8 @@ pub struct SideSpec {
     pub velocity: Option<f64>,
     /// inflow: [from, to] along the side from its lower or left end [m].
     pub span: Option<[f64; 2]>,
+    /// inflow: how the speed varies across the span ("uniform" by default).
+    pub profile: Option<InflowProfileSpec>,
     /// open, left or right side: the surface of the still reservoir outside [m].
     pub level: Option<f64>,
 }

@@ -80,13 +80,21 @@ impl Boundary {
                     let atmosphere = rho_gas * g_y * (top - y);
                     match sides[side as usize] {
                         SideCondition::Wall => Face::Wall,
-                        SideCondition::Inflow { velocity, span } => {
-                            // the part of the face inside the span: a face the span's end
-                            // cuts lets in its share, so the inflow is U × span exactly
-                            let (lo, hi) = (s - 0.5 * g.h, s + 0.5 * g.h);
-                            let covered = (hi.min(span[1]) - lo.max(span[0])) / g.h;
+                        SideCondition::Inflow {
+                            velocity,
+                            span,
+                            profile,
+                        } => {
+                            // the part of the face inside the span, at the profile's mean
+                            // over it: a face the span's end cuts lets in its share, so the
+                            // inflow is U × span exactly
+                            let (lo, hi) =
+                                ((s - 0.5 * g.h).max(span[0]), (s + 0.5 * g.h).min(span[1]));
+                            let covered = (hi - lo) / g.h;
                             if covered > 0.0 {
-                                Face::Inflow(velocity * covered.min(1.0))
+                                let across = |x: f64| (x - span[0]) / (span[1] - span[0]);
+                                let mean = profile.mean_over(across(lo), across(hi));
+                                Face::Inflow(velocity * covered.min(1.0) * mean)
                             } else {
                                 Face::Wall
                             }

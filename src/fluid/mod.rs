@@ -321,6 +321,12 @@ impl Fluid {
         (&mut self.u, &mut self.v)
     }
 
+    /// The face velocities to change, and the cells' fluid density ρ = φ ρ_l + (1 − φ) ρ_g
+    /// (without the solids) to weigh the change by.
+    pub fn u_faces_and_fluid_density(&mut self) -> (&mut [f64], &mut [f64], &[f64]) {
+        (&mut self.u, &mut self.v, &self.rho)
+    }
+
     pub fn gravity(&self) -> [f64; 2] {
         self.gravity
     }
