@@ -6,8 +6,14 @@
 //!
 //!   cargo run --release -p sieveflow-tools --bin settling [-- --out docs/settling.png]
 //!
+//! The drag coefficient at the terminal velocity U is the buoyant weight over ½ρU²d,
+//! C_D = (σ/ρ − 1) g π d / (2 U²) = (u_ref/U)², with u_ref = √(π d (σ/ρ − 1) g / 2) the
+//! speed scale of Wachs (2009), whose confined settling cylinder (w = 4 d, σ/ρ = 1.5,
+//! u_ref d/ν = 346.8) settles at Re = 259.5, C_D = 1.785: `--density 1500 --viscosity
+//! 2.8299e-3 --height 48 --no-pair` is that case in water.
+//!
 //! The tables it prints are kept in docs/validation.md ("A disk settling in a channel").
-//! Everything per unit depth; the liquid is water (ρ = 1000 kg/m³, μ = 1e-3 Pa s).
+//! Everything per unit depth; the liquid's density is 1000 kg/m³.
 
 use clap::Parser;
 use plotters::prelude::*;
@@ -16,10 +22,10 @@ use sieveflow::sim::Simulation;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Disk diameter [m], the channel four of them wide and sixteen tall.
+/// Disk diameter [m], the channel four of them wide.
 const D: f64 = 0.005;
 const WIDTH: f64 = 4.0 * D;
-const HEIGHT: f64 = 16.0 * D;
+const G: f64 = 9.81;
 
 #[derive(Parser)]
 struct Cli {
@@ -35,9 +41,18 @@ struct Cli {
     /// The liquid's viscosity [Pa s] (water: 1e-3).
     #[arg(long, default_value_t = 1.0e-3)]
     viscosity: f64,
+    /// The channel's height in diameters (the terminal velocity is read in its middle third).
+    #[arg(long, default_value_t = 16)]
+    height: usize,
     /// Skip the two disks (and the picture).
     #[arg(long)]
     no_pair: bool,
+}
+
+impl Cli {
+    fn height(&self) -> f64 {
+        self.height as f64 * D
+    }
 }
 
 fn case_text(cli: &Cli, n: usize, disks: &[[f64; 2]], end: f64) -> String {
@@ -45,8 +60,8 @@ fn case_text(cli: &Cli, n: usize, disks: &[[f64; 2]], end: f64) -> String {
         r#"
 title = "settling disk, {n} cells per diameter"
 [domain]
-size = [{WIDTH}, {HEIGHT}]
-gravity = [0.0, -9.81]
+size = [{WIDTH}, {height}]
+gravity = [0.0, -{G}]
 [time]
 end = {end}
 output_interval = 0.1
@@ -57,13 +72,14 @@ liquid = {{ density = 1000.0, viscosity = {mu} }}
 gas = {{ density = 1.0 }}
 [[fluid.liquid_boxes]]
 min = [0.0, 0.0]
-max = [{WIDTH}, {HEIGHT}]
+max = [{WIDTH}, {height}]
 [moving]
 diameter = {D}
 density = {sigma}
 "#,
         nx = 4 * n,
-        ny = 16 * n,
+        ny = cli.height * n,
+        height = cli.height(),
         mu = cli.viscosity,
         sigma = cli.density,
     );
@@ -112,10 +128,10 @@ fn run(cli: &Cli, n: usize, disks: &[[f64; 2]], cap: f64) -> (Track, f64, u64) {
 
 /// The terminal velocity: the mean settling speed while the disk crosses the middle
 /// third of the channel (released 2 D below the top, it is at its plateau there).
-fn terminal_velocity(track: &Path) -> f64 {
+fn terminal_velocity(track: &Path, height: f64) -> f64 {
     let window: Vec<f64> = track
         .iter()
-        .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
+        .filter(|p| p.2 < height * 2.0 / 3.0 && p.2 > height / 3.0)
         .map(|p| -p.3)
         .collect();
     window.iter().sum::<f64>() / window.len().max(1) as f64
@@ -123,10 +139,10 @@ fn terminal_velocity(track: &Path) -> f64 {
 
 /// Largest lateral excursion from the axis, and the period of the lateral oscillation
 /// (twice the mean time between crossings of its own mean), in the middle third.
-fn lateral(track: &Path) -> (f64, Option<f64>) {
+fn lateral(track: &Path, height: f64) -> (f64, Option<f64>) {
     let mid: Vec<_> = track
         .iter()
-        .filter(|p| p.2 < HEIGHT * 2.0 / 3.0 && p.2 > HEIGHT / 3.0)
+        .filter(|p| p.2 < height * 2.0 / 3.0 && p.2 > height / 3.0)
         .collect();
     let amplitude = mid
         .iter()
@@ -148,26 +164,30 @@ fn main() {
     let cli = Cli::parse();
     let nu = cli.viscosity / 1000.0;
     let end = 20.0; // a cap: the runs stop when the disks reach the floor
-    let top = HEIGHT - 2.0 * D;
+    let height = cli.height();
+    let top = height - 2.0 * D;
     let off = WIDTH / 2.0 + 0.1 * D;
-    println!("A disk (d = {D} m, σ = {} kg/m³) settling in liquid (ρ = 1000 kg/m³, μ = {} Pa s) between no-slip walls {WIDTH} m apart", cli.density, cli.viscosity);
+    let buoyant = cli.density / 1000.0 - 1.0;
+    let u_ref = (std::f64::consts::PI * D * buoyant * G / 2.0).sqrt();
+    println!("A disk (d = {D} m, σ = {} kg/m³) settling in liquid (ρ = 1000 kg/m³, μ = {} Pa s) between no-slip walls {WIDTH} m apart, {} d tall; u_ref = {u_ref:.5} m/s, u_ref d/ν = {:.1}", cli.density, cli.viscosity, cli.height, u_ref * D / nu);
     println!();
-    println!("| cells per diameter | grid | steps | wall [s] | terminal velocity, on the axis [m/s] | Re = U d/ν | off the axis (x₀ = axis + 0.1 d): terminal velocity [m/s] | largest lateral excursion [d] | period [s] |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| cells per diameter | grid | steps | wall [s] | terminal velocity, on the axis [m/s] | Re = U d/ν | C_D = (u_ref/U)² | off the axis (x₀ = axis + 0.1 d): terminal velocity [m/s] | largest lateral excursion [d] | period [s] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut terminal = Vec::new();
     let mut finest_off = None;
     for &n in &cli.resolutions {
         let (on, wall_on, steps) = run(&cli, n, &[[WIDTH / 2.0, top]], end);
         let (offt, wall_off, _) = run(&cli, n, &[[off, top]], end);
-        let u = terminal_velocity(&on.0[0]);
-        let u_off = terminal_velocity(&offt.0[0]);
-        let (amp, period) = lateral(&offt.0[0]);
+        let u = terminal_velocity(&on.0[0], height);
+        let u_off = terminal_velocity(&offt.0[0], height);
+        let (amp, period) = lateral(&offt.0[0], height);
         println!(
-            "| {n} | {}×{} | {steps} | {:.1} | {u:.5} | {:.0} | {u_off:.5} | {:.3} | {} |",
+            "| {n} | {}×{} | {steps} | {:.1} | {u:.5} | {:.1} | {:.3} | {u_off:.5} | {:.3} | {} |",
             4 * n,
-            16 * n,
+            cli.height * n,
             wall_on + wall_off,
             u * D / nu,
+            (u_ref / u).powi(2),
             amp / D,
             period.map_or("–".into(), |p| format!("{p:.3}"))
         );
@@ -203,7 +223,7 @@ fn main() {
         closest.1
     );
     let off = finest_off.map(|t| t.0).unwrap_or_default();
-    draw(&cli.out, &off, n, &two.0).expect("drawing");
+    draw(&cli.out, &off, n, &two.0, height).expect("drawing");
     println!("drew {}", cli.out.display());
 }
 
@@ -212,6 +232,7 @@ fn draw(
     off: &[Path],
     n: usize,
     two: &[Path],
+    height: f64,
 ) -> Result<(), Box<dyn std::error::Error>> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
         .map_err(|_| "the embedded font did not load")?;
@@ -228,7 +249,7 @@ fn draw(
             .margin(12)
             .x_label_area_size(35)
             .y_label_area_size(50)
-            .build_cartesian_2d(0.0..WIDTH / D, 0.0..HEIGHT / D)?;
+            .build_cartesian_2d(0.0..WIDTH / D, 0.0..height / D)?;
         chart
             .configure_mesh()
             .x_desc("x / d")
