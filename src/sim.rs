@@ -216,7 +216,7 @@ impl Simulation {
                 fluid.predict(dt); // Eq. 3 (φ by the solenoidal uⁿ), then Eq. 2 without pressure → u*
                 coupling.impose_rigid_velocity(bodies, fluid, dt); // the solids' free motion on u*
                 fluid.project(dt); // Eq. 1: ∇·((1/ρ)∇p) = ∇·u*/Δt, solids as heavy fluid
-                coupling.fluid_forces(fluid, bodies, dt); // Eq. 4, with the momentum the blend took from the rim
+                coupling.fluid_forces(fluid, bodies, dt); // Eq. 4 (with `rim_momentum`: + what the blend took from the rim)
                 bodies.advance(dt); // Eqs. 5–9 (rapier: contacts; Eq. 7 springs)
                 coupling.rasterize(bodies, fluid); // α, mixture ρ at the new positions
                 fluid.solids_moved(); // the liquid the solids now cover moves aside
