@@ -294,7 +294,8 @@ impl Coupling {
     pub fn impose_rigid_velocity(&mut self, bodies: &Bodies, fluid: &mut Fluid, dt: f64) {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
-        let per_time = g.cell_area() / dt;
+        let area = g.cell_area();
+        let per_time = area / dt;
         let rim_on = self.rim_momentum;
         let (u, v, rho) = fluid.u_faces_and_fluid_density();
         for (k, fp) in self.footprints.iter_mut().enumerate() {
@@ -333,7 +334,6 @@ impl Coupling {
             }
             if rim_on {
                 fp.rim = [px * per_time, py * per_time, moment * per_time];
-                let area = g.cell_area();
                 fp.rim_mass = [mx * area, my * area, inertia * area];
             }
         }

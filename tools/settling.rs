@@ -10,7 +10,9 @@
 //! C_D = (σ/ρ − 1) g π d / (2 U²) = (u_ref/U)², with u_ref = √(π d (σ/ρ − 1) g / 2) the
 //! speed scale of Wachs (2009), whose confined settling cylinder (w = 4 d, σ/ρ = 1.5,
 //! u_ref d/ν = 346.8) settles at Re = 259.5, C_D = 1.785: `--density 1500 --viscosity
-//! 2.8299e-3 --height 48 --no-pair` is that case in water.
+//! 2.8299e-3` are its parameters in water. Its channel is 128 d tall and its disk starts
+//! 1 d off the axis; in 48 d (`--height 48`) the disk leaves the axis and slows all the
+//! way down, so no terminal state is reached to compare.
 //!
 //! The tables it prints are kept in docs/validation.md ("A disk settling in a channel").
 //! Everything per unit depth; the liquid's density is 1000 kg/m³.
@@ -50,7 +52,8 @@ struct Cli {
 }
 
 impl Cli {
-    fn height(&self) -> f64 {
+    /// The channel's height [m].
+    fn channel_height(&self) -> f64 {
         self.height as f64 * D
     }
 }
@@ -79,7 +82,7 @@ density = {sigma}
 "#,
         nx = 4 * n,
         ny = cli.height * n,
-        height = cli.height(),
+        height = cli.channel_height(),
         mu = cli.viscosity,
         sigma = cli.density,
     );
@@ -126,24 +129,24 @@ fn run(cli: &Cli, n: usize, disks: &[[f64; 2]], cap: f64) -> (Track, f64, u64) {
     (track, started.elapsed().as_secs_f64(), sim.steps)
 }
 
+/// The samples of `track` while the disk crosses the middle third of a channel `height` tall.
+fn middle_third(track: &Path, height: f64) -> impl Iterator<Item = &(f64, f64, f64, f64)> {
+    track
+        .iter()
+        .filter(move |p| p.2 < height * 2.0 / 3.0 && p.2 > height / 3.0)
+}
+
 /// The terminal velocity: the mean settling speed while the disk crosses the middle
 /// third of the channel (released 2 D below the top, it is at its plateau there).
 fn terminal_velocity(track: &Path, height: f64) -> f64 {
-    let window: Vec<f64> = track
-        .iter()
-        .filter(|p| p.2 < height * 2.0 / 3.0 && p.2 > height / 3.0)
-        .map(|p| -p.3)
-        .collect();
+    let window: Vec<f64> = middle_third(track, height).map(|p| -p.3).collect();
     window.iter().sum::<f64>() / window.len().max(1) as f64
 }
 
 /// Largest lateral excursion from the axis, and the period of the lateral oscillation
 /// (twice the mean time between crossings of its own mean), in the middle third.
 fn lateral(track: &Path, height: f64) -> (f64, Option<f64>) {
-    let mid: Vec<_> = track
-        .iter()
-        .filter(|p| p.2 < height * 2.0 / 3.0 && p.2 > height / 3.0)
-        .collect();
+    let mid: Vec<_> = middle_third(track, height).collect();
     let amplitude = mid
         .iter()
         .map(|p| (p.1 - WIDTH / 2.0).abs())
@@ -164,7 +167,7 @@ fn main() {
     let cli = Cli::parse();
     let nu = cli.viscosity / 1000.0;
     let end = 20.0; // a cap: the runs stop when the disks reach the floor
-    let height = cli.height();
+    let height = cli.channel_height();
     let top = height - 2.0 * D;
     let off = WIDTH / 2.0 + 0.1 * D;
     let buoyant = cli.density / 1000.0 - 1.0;
