@@ -429,6 +429,39 @@ fn bad_feeds_and_filters_are_rejected() {
 }
 
 #[test]
+fn cells_that_are_not_square_are_rejected_with_counts_that_are() {
+    // 2.15 × 0.4 m (the cylinder benchmark's proportions): 24 rows make square cells with
+    // 129 columns, and the hint must say so (130 would not be square either).
+    let t = format!(
+        "{}\n[fluid]\ncells = [130, 24]\nliquid = {{ density = 1000.0 }}\ngas = {{ density = 1.0 }}\n",
+        edit("size = [1.0, 1.0]", "size = [2.15, 0.4]")
+            .replace("center = [0.6, 0.5]", "center = [0.6, 0.2]")
+            .replace("anchor = [0.5, 0.5]", "anchor = [0.5, 0.2]")
+            .replace("center = [0.3, 0.8]", "center = [0.3, 0.2]")
+    );
+    rejects(
+        "cells_not_square",
+        Some(&t),
+        &[],
+        &[
+            "fluid.cells: cells must be square",
+            "e.g. cells = [129, 24]",
+        ],
+    );
+    // No whole count on either side: the ratio to meet is named instead.
+    let t = t.replace("size = [2.15, 0.4]", "size = [2.15, 0.41]");
+    rejects(
+        "cells_not_square_no_count",
+        Some(&t),
+        &[],
+        &[
+            "fluid.cells: cells must be square",
+            "nx/ny must be size[0]/size[1]",
+        ],
+    );
+}
+
+#[test]
 fn negative_damping_is_rejected() {
     let t = edit("damping_ratio = 0.5", "damping = -2.0");
     rejects(

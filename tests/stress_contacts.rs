@@ -93,7 +93,10 @@ fn cases() -> Vec<(&'static str, &'static str, &'static [&'static str])> {
 fn a_particle_thrown_at_20_m_s_at_a_wall_stays_in_the_box() {
     for (model, fluid, sets) in cases() {
         {
-            let c = throw_case(model, fluid, 0.5, 20.0, "", 0.1, sets);
+            // Through liquid the disk (3.2 cells across) loses 18 of its 20 m/s over 0.45 m
+            // to drag, so there it starts 0.25 m short of the wall.
+            let x0 = if fluid == "liquid" { 0.7 } else { 0.5 };
+            let c = throw_case(model, fluid, x0, 20.0, "", 0.1, sets);
             // Hit: rapier reports the contact at a step's end; the DEM's impact lasts less
             // than a step, so also: vx turned from > 1 m/s to < 0 within one step.
             let mut hit_wall = false;

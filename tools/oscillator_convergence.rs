@@ -75,7 +75,8 @@ fn run(case_path: &Path, spring: &str, dt: f64) -> Result<Run, String> {
 }
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // the repository (the tools' package is its tools/)
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let dts = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5, 2e-5, 1e-5];
     println!("| case | spring | dt [s] | steps | max error / r(0) | order | run time [s] |");
     println!("|---|---|---|---|---|---|---|");

@@ -33,10 +33,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// The repository's folder (the tools' package is its `tools/`).
+fn repository() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tools/ sits in the repository")
+}
+
 fn load(name: &str, sets: &[String]) -> LoadedCase {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(format!("{name}.toml"));
+    let path = repository().join("cases").join(format!("{name}.toml"));
     case::load(&path, sets).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -396,10 +401,8 @@ fn study_skips() {
     println!("\n### (d) What each scene skips (per-step wall time, best of 5, interleaved)");
     let tiny = "[fluid]\ncells = [8, 8]\nliquid = { density = 1000.0 }\ngas = { density = 1.0 }\n";
     let osc = load("oscillator_c1", &[]);
-    let mut osc_fluid_text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/oscillator_c1.toml"),
-    )
-    .unwrap();
+    let mut osc_fluid_text =
+        std::fs::read_to_string(repository().join("cases/oscillator_c1.toml")).unwrap();
     osc_fluid_text.push_str(tiny);
     let osc_fluid = case::load_str("oscillator_c1 + fluid", &osc_fluid_text, &[]).unwrap();
     skip_table(
@@ -414,10 +417,7 @@ fn study_skips() {
     for n in [64, 128] {
         let cells = format!("fluid.cells=[{n},{n}]");
         let db = load("dambreak", std::slice::from_ref(&cells));
-        let mut text = std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dambreak.toml"),
-        )
-        .unwrap();
+        let mut text = std::fs::read_to_string(repository().join("cases/dambreak.toml")).unwrap();
         // a trapping particle held in the top right corner, far from the liquid
         text.push_str(
             "\n[[particles]]\nkind = \"trapping\"\ndiameter = 0.05\ndensity = 1200.0\n\
@@ -470,7 +470,7 @@ fn study_skips() {
         }
         for (k, oi) in intervals.iter().enumerate() {
             let opts = sieveflow::run::RunOptions {
-                case: Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dambreak.toml"),
+                case: repository().join("cases/dambreak.toml"),
                 out: Some(dir.join("run.mcap")),
                 summary: None,
                 sets: vec![

@@ -674,13 +674,21 @@ fn resolve_fluid(f: &FluidSpec, size: [f64; 2], max_dt: f64) -> Result<FluidPara
         ));
     }
     let (hx, hy) = (size[0] / nx as f64, size[1] / ny as f64);
-    if ((hx - hy) / hx).abs() > 1e-9 {
+    let square = |nx: f64, ny: f64| ((size[0] / nx - size[1] / ny) * nx / size[0]).abs() <= 1e-9;
+    if !square(nx as f64, ny as f64) {
+        // the nearest counts that keep one side's and make the cells square, if any is whole
+        let keep_ny = (size[0] / hy).round();
+        let keep_nx = (size[1] / hx).round();
+        let hint = if keep_ny >= 1.0 && square(keep_ny, ny as f64) {
+            format!("; e.g. cells = [{keep_ny}, {ny}]")
+        } else if keep_nx >= 1.0 && square(nx as f64, keep_nx) {
+            format!("; e.g. cells = [{nx}, {keep_nx}]")
+        } else {
+            format!("; nx/ny must be size[0]/size[1] = {}", size[0] / size[1])
+        };
         return Err(CaseError::invalid(
             "fluid.cells",
-            format!(
-                "cells must be square: size[0]/nx = {hx} but size[1]/ny = {hy}; e.g. cells = [{nx}, {}]",
-                (size[1] / hx).round()
-            ),
+            format!("cells must be square: size[0]/nx = {hx} but size[1]/ny = {hy}{hint}"),
         ));
     }
     if let Some(cfl) = f.cfl {

@@ -279,13 +279,18 @@ pub struct SolverSpec {
     #[serde(default)]
     pub rapier_contact_frequency: Option<f64>,
     /// Add to Eq. 4 the momentum the rigid-velocity blend takes from the liquid in the cut
-    /// faces (docs/method.md, "The rim's momentum, added to Eq. 4").
-    #[serde(default)]
+    /// faces (docs/method.md, "The rim's momentum, added to Eq. 4"); on unless a case
+    /// asks for Eq. 4 alone, as the paper writes it.
+    #[serde(default = "default_rim_momentum")]
     pub rim_momentum: bool,
 }
 
 fn default_rapier_substeps() -> usize {
     4
+}
+
+fn default_rim_momentum() -> bool {
+    true
 }
 
 impl Default for SolverSpec {
@@ -294,7 +299,7 @@ impl Default for SolverSpec {
             spring: SpringIntegrator::Exact,
             rapier_substeps: default_rapier_substeps(),
             rapier_contact_frequency: None,
-            rim_momentum: false,
+            rim_momentum: default_rim_momentum(),
         }
     }
 }
