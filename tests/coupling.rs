@@ -149,14 +149,16 @@ fn archimedes_centre(s: f64, level: f64) -> f64 {
     level + target - 0.5 * (lo + hi)
 }
 
-#[test]
-fn light_disks_float_at_their_archimedes_draft() {
-    // σ/ρ = 0.25, 0.5, 0.75 (references §3), released 1 cm above their equilibrium. A
-    // viscous liquid damps the heave so the equilibrium can be read off.
-    let (level, h) = (0.5, 1.0 / 64.0);
+/// Floating disks (σ/ρ = 0.25, 0.5, 0.75, references §3) on a `cells`² grid, released 1 cm
+/// above their equilibrium: a viscous liquid damps the release, and the gas currents beside
+/// the three-phase cells keep a heave of a few tenths of a cell going, so the equilibrium is
+/// the mean over 2–6 s (one-second means still differ by up to 0.3 cells). Asserted: within `offset`
+/// cells of Archimedes' draft, the heave's standard deviation under `heave` cells.
+fn disks_float_at_their_archimedes_draft(cells: usize, offset: f64, heave: f64) {
+    let (level, h) = (0.5, 1.0 / cells as f64);
     for s in [0.25, 0.5, 0.75] {
         let expected = archimedes_centre(s, level);
-        let text = scene(64, level, 1000.0 * s, [0.5, expected + 0.01], 3.0, "");
+        let text = scene(cells, level, 1000.0 * s, [0.5, expected + 0.01], 6.0, "");
         let loaded = common::load_text(&text, &["fluid.liquid.viscosity=5.0"]);
         let (_sim, frames) = common::run(&loaded);
         let late: Vec<f64> = frames
@@ -166,19 +168,40 @@ fn light_disks_float_at_their_archimedes_draft() {
             .collect();
         let mean = late.iter().sum::<f64>() / late.len() as f64;
         let swing = late.iter().fold(0.0f64, |m, y| m.max((y - mean).abs()));
+        let spread =
+            (late.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / late.len() as f64).sqrt();
         eprintln!(
-            "floating disk σ/ρ = {s}: centre {mean:.5} m, Archimedes {expected:.5} m: {:+.3} cells, residual heave ±{:.3} cells",
+            "floating disk σ/ρ = {s}, {cells}²: centre {mean:.5} m, Archimedes {expected:.5} m: {:+.3} cells, residual heave ±{:.3} cells (standard deviation {:.3})",
             (mean - expected) / h,
-            swing / h
+            swing / h,
+            spread / h
         );
-        // measured within 0.28 cells, the heave's own spread (docs/validation.md): ½ cell
         assert!(
-            (mean - expected).abs() < 0.5 * h,
-            "σ/ρ = {s}: centre {mean} vs {expected} (±½ cell = {})",
-            0.5 * h
+            (mean - expected).abs() < offset * h,
+            "σ/ρ = {s}: centre {mean} vs {expected} (±{offset} cells = {} m)",
+            offset * h
         );
-        assert!(swing < 0.5 * h, "σ/ρ = {s}: still heaving ±{swing} m");
+        assert!(
+            spread < heave * h,
+            "σ/ρ = {s}: still heaving, standard deviation {spread} m"
+        );
     }
+}
+
+#[test]
+fn light_disks_float_at_their_archimedes_draft() {
+    // measured −0.16, −0.12, +0.04 cells, the heave's standard deviation 0.10, 0.10, 0.27
+    // cells (docs/validation.md)
+    disks_float_at_their_archimedes_draft(64, 0.25, 0.4);
+}
+
+#[test]
+#[ignore = "long (about 8 minutes): three 128² runs to 6 s"]
+fn light_disks_float_at_their_archimedes_draft_at_128() {
+    // Measured −0.19, −0.27, −0.00 cells, the heave's standard deviation 0.10, 0.08, 0.31
+    // cells; released from the centre rounded to 10 µm, down to −0.32 cells: a quarter cell is not shown at
+    // 128² (docs/validation.md). The bounds are the measured with ~25 % margin.
+    disks_float_at_their_archimedes_draft(128, 0.4, 0.4);
 }
 
 #[test]
