@@ -563,8 +563,8 @@ fn resolve_boundaries(
                     );
                 }
                 let profile = match s.profile {
-                    None | Some(schema::InflowProfileSpec::Uniform) => InflowProfile::Uniform,
-                    Some(schema::InflowProfileSpec::Parabolic) => InflowProfile::Parabolic,
+                    None | Some(schema::InflowProfile::Uniform) => InflowProfile::Uniform,
+                    Some(schema::InflowProfile::Parabolic) => InflowProfile::Parabolic,
                 };
                 let Some(velocity) = s.velocity else {
                     return Err(CaseError::invalid(

@@ -367,7 +367,7 @@ pub enum SideKind {
 /// An inflow's `profile`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum InflowProfileSpec {
+pub enum InflowProfile {
     Uniform,
     Parabolic,
 }
@@ -382,7 +382,7 @@ pub struct SideSpec {
     /// inflow: [from, to] along the side from its lower or left end [m].
     pub span: Option<[f64; 2]>,
     /// inflow: how the speed varies across the span ("uniform" by default).
-    pub profile: Option<InflowProfileSpec>,
+    pub profile: Option<InflowProfile>,
     /// open, left or right side: the surface of the still reservoir outside [m].
     pub level: Option<f64>,
 }
