@@ -151,18 +151,18 @@ fn archimedes_centre(s: f64, liquid: f64) -> f64 {
 }
 
 /// A floating disk of density ratio `s` on a `cells`² grid, `above` m over Archimedes'
-/// centre, in liquid to 0.5 m, to t = `end`, and that centre. The disk cuts its submerged
-/// part out of the liquid box (the boxes say where liquid is, the disks take their place),
-/// so the liquid, and with it the centre, depend on where the disk is put: each placement
-/// reads the scene's own liquid volume, and three of them fix the centre to well under a
-/// micrometre (the liquid changes by the chord, 0.1 m, times the move).
+/// centre, in liquid to 0.5 m, to t = `end`. The disk cuts its submerged part out of the
+/// liquid box (the boxes say where liquid is, the disks take their place), so the liquid,
+/// and with it the centre, depend on where the disk is put: three placements, each reading
+/// the scene's own liquid volume, bring it within about 10 µm of the centre (the liquid
+/// changes by the chord, 0.1 m, times the move).
 fn floating_disk(
     cells: usize,
     s: f64,
     above: f64,
     end: f64,
     sets: &[&str],
-) -> (sieveflow::case::LoadedCase, f64) {
+) -> sieveflow::case::LoadedCase {
     let load = |y: f64| common::load_text(&scene(cells, 0.5, 1000.0 * s, [0.5, y], end, ""), sets);
     let liquid = |y: f64| {
         let sim = sieveflow::sim::Simulation::new(load(y).scene);
@@ -172,7 +172,7 @@ fn floating_disk(
     for _ in 0..3 {
         centre = archimedes_centre(s, liquid(centre + above));
     }
-    (load(centre + above), centre)
+    load(centre + above)
 }
 
 /// Floating disks (σ/ρ = 0.25, 0.5, 0.75, references §3) on a `cells`² grid, released
@@ -187,8 +187,11 @@ fn floating_offsets(cells: usize, above: f64, sets: &[&str]) -> Vec<(f64, f64)> 
     [0.25, 0.5, 0.75]
         .iter()
         .map(|&s| {
-            let (loaded, expected) = floating_disk(cells, s, above, 6.0, &sets);
+            let loaded = floating_disk(cells, s, above, 6.0, &sets);
             let (_sim, frames) = common::run(&loaded);
+            // the liquid volume stays within 1e-10 (the tests below)
+            let liquid = frames[0].liquid_volume.unwrap();
+            let expected = archimedes_centre(s, liquid);
             let late: Vec<f64> = frames
                 .iter()
                 .filter(|f| f.t >= 2.0)
@@ -201,7 +204,7 @@ fn floating_offsets(cells: usize, above: f64, sets: &[&str]) -> Vec<(f64, f64)> 
             eprintln!(
                 "floating disk σ/ρ = {s}, {cells}², released {above} m above: centre {mean:.5} m, Archimedes {expected:.5} m \
                  (liquid {:.6} m²): {:+.3} cells, heave ±{:.3} cells (standard deviation {:.3})",
-                frames[0].liquid_volume.unwrap(),
+                liquid,
                 (mean - expected) / h,
                 swing / h,
                 spread / h
