@@ -14,6 +14,7 @@ use super::grid::Grid;
 use crate::par::{self, Band};
 use crate::scene::Side;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
 const UNIFORM: f64 = 1e-12;
@@ -91,6 +92,10 @@ pub struct Vof {
     /// Liquid that entered and left through the boundary in the last step [fraction of h²].
     pub entered: f64,
     pub left: f64,
+    /// With solids: the share of its outflow each cell can give in this sweep
+    /// (`limit_outflow`); scratch, sized on first use.
+    #[serde(skip)]
+    outflow_scale: Vec<f64>,
 }
 
 impl Vof {
@@ -107,6 +112,7 @@ impl Vof {
             x_first: true,
             entered: 0.0,
             left: 0.0,
+            outflow_scale: Vec::new(),
         }
     }
 
@@ -311,34 +317,58 @@ impl Vof {
                 });
             }
             Some(s) => {
-                // serial: passes of a few operations per cell, and only with particles
                 let face_solid = if along_x { s.u_face } else { s.v_face };
-                limit_outflow(g, &mut flux, phi, s.liquid, along_x);
-                for j in 0..ny {
-                    for i in 0..nx {
-                        let (m, p) = if along_x {
-                            (g.u(i, j), g.u(i + 1, j))
-                        } else {
-                            (g.v(i, j), g.v(i, j + 1))
-                        };
-                        let c = g.c(i, j);
-                        let (a, am, ap) = (s.cell[c], face_solid[m], face_solid[p]);
-                        // A covered cell takes only what crosses its open faces: its
-                        // dilatation terms add up to c Δt ∇·u = 0 over the two sweeps.
-                        let dilatation = if a < 1.0 { vel[p] - vel[m] } else { 0.0 } * k;
-                        s.liquid[c] += -(flux[p] - flux[m]) + self.compress[c] * dilatation;
-                        if a == 0.0 && am == 0.0 && ap == 0.0 {
-                            phi[c] = s.liquid[c]; // no solid near: φ = ψ, the fluid part 1
-                            continue;
-                        }
-                        // The fluid part as the same sweep carries it (what ψ of a full
-                        // cell becomes): φ = ψ / that is the next sweep's donor fraction.
-                        s.open[c] += -((1.0 - ap) * vel[p] - (1.0 - am) * vel[m]) * k + dilatation;
-                        if s.open[c] > 0.0 {
-                            phi[c] = (s.liquid[c] / s.open[c]).clamp(0.0, 1.0);
-                        }
-                    }
+                if self.outflow_scale.len() != phi.len() {
+                    self.outflow_scale.resize(phi.len(), 1.0); // (after a checkpoint's restore)
                 }
+                limit_outflow(
+                    g,
+                    &mut flux,
+                    phi,
+                    s.liquid,
+                    along_x,
+                    &mut self.outflow_scale,
+                );
+                let (compress, fl, cell) = (&self.compress, &flux, s.cell);
+                let out = (
+                    Band::new(phi, 0, nx),
+                    Band::new(&mut *s.liquid, 0, nx),
+                    Band::new(&mut *s.open, 0, nx),
+                );
+                par::for_rows(
+                    0..ny,
+                    nx,
+                    out,
+                    move |rows, (mut phi, mut liquid, mut open)| {
+                        let (g, compress, fl, vel) = (*g, &compress[..], &fl[..], vel);
+                        for j in rows {
+                            for i in 0..nx {
+                                let (m, p) = if along_x {
+                                    (g.u(i, j), g.u(i + 1, j))
+                                } else {
+                                    (g.v(i, j), g.v(i, j + 1))
+                                };
+                                let c = g.c(i, j);
+                                let (a, am, ap) = (cell[c], face_solid[m], face_solid[p]);
+                                // A covered cell takes only what crosses its open faces: its
+                                // dilatation terms add up to c Δt ∇·u = 0 over the two sweeps.
+                                let dilatation = if a < 1.0 { vel[p] - vel[m] } else { 0.0 } * k;
+                                liquid[c] += -(fl[p] - fl[m]) + compress[c] * dilatation;
+                                if a == 0.0 && am == 0.0 && ap == 0.0 {
+                                    phi[c] = liquid[c]; // no solid near: φ = ψ, the fluid part 1
+                                    continue;
+                                }
+                                // The fluid part as the same sweep carries it (what ψ of a full
+                                // cell becomes): φ = ψ / that is the next sweep's donor fraction.
+                                open[c] +=
+                                    -((1.0 - ap) * vel[p] - (1.0 - am) * vel[m]) * k + dilatation;
+                                if open[c] > 0.0 {
+                                    phi[c] = (liquid[c] / open[c]).clamp(0.0, 1.0);
+                                }
+                            }
+                        }
+                    },
+                );
             }
         }
         if along_x {
@@ -403,30 +433,90 @@ const FULL: f64 = 1e-6;
 /// velocity field (a disk settling in liquid at 16 cells per diameter: 1 % slower). A cell
 /// wholly fluid never reaches the limit (its two outgoing slabs are disjoint parts of its
 /// own liquid).
-fn limit_outflow(g: &Grid, flux: &mut [f64], phi: &[f64], liquid: &[f64], along_x: bool) {
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            if phi[g.c(i, j)] >= 1.0 - FULL {
-                continue;
-            }
-            let (m, p) = if along_x {
-                (g.u(i, j), g.u(i + 1, j))
-            } else {
-                (g.v(i, j), g.v(i, j + 1))
-            };
-            let out = flux[p].max(0.0) - flux[m].min(0.0);
-            let held = liquid[g.c(i, j)].max(0.0);
-            if out > held {
-                let scale = held / out;
-                if flux[p] > 0.0 {
-                    flux[p] *= scale;
-                }
-                if flux[m] < 0.0 {
-                    flux[m] *= scale;
-                }
-            }
+fn limit_outflow(
+    g: &Grid,
+    flux: &mut [f64],
+    phi: &[f64],
+    liquid: &[f64],
+    along_x: bool,
+    scale: &mut [f64],
+) {
+    let nx = g.nx;
+    let faces = |i: usize, j: usize| {
+        if along_x {
+            (g.u(i, j), g.u(i + 1, j))
+        } else {
+            (g.v(i, j), g.v(i, j + 1))
         }
+    };
+    // each cell's share of its outflow that it holds: 1 unless it would give more
+    let fl = &*flux;
+    // whether any cell is limited (an OR: the same whatever the bands)
+    let limited = AtomicBool::new(false);
+    let any = &limited;
+    par::for_rows(
+        0..g.ny,
+        nx,
+        Band::new(scale, 0, nx),
+        move |rows, mut scale| {
+            for j in rows {
+                for i in 0..nx {
+                    let c = g.c(i, j);
+                    scale[c] = 1.0;
+                    if phi[c] >= 1.0 - FULL {
+                        continue;
+                    }
+                    let (m, p) = faces(i, j);
+                    let out = fl[p].max(0.0) - fl[m].min(0.0);
+                    let held = liquid[c].max(0.0);
+                    if out > held {
+                        scale[c] = held / out;
+                        any.store(true, Ordering::Relaxed);
+                    }
+                }
+            }
+        },
+    );
+    if !limited.into_inner() {
+        return;
     }
+    // each face's flux scaled by its donor's share (the upwind cell inside the box gives
+    // what crosses; x · 1 = x, so an unlimited donor leaves it bit for bit)
+    let (scale, ny) = (&*scale, g.ny);
+    let stride = if along_x { nx + 1 } else { nx };
+    par::for_rows(
+        0..ny,
+        nx,
+        Band::new(flux, 0, stride),
+        move |rows, mut flux| {
+            let mut limit = |f: usize, below: Option<usize>, above: Option<usize>| {
+                let x = flux[f];
+                let donor = if x > 0.0 { below } else { above };
+                if let (Some(d), true) = (donor, x != 0.0) {
+                    flux[f] = x * scale[d];
+                }
+            };
+            for j in rows {
+                if along_x {
+                    for i in 0..=nx {
+                        let west = (i > 0).then(|| g.c(i - 1, j));
+                        let east = (i < nx).then(|| g.c(i, j));
+                        limit(g.u(i, j), west, east);
+                    }
+                } else {
+                    // row j's south faces, and the top boundary's with the last row
+                    let last = if j + 1 == ny { 1 } else { 0 };
+                    for jj in j..=j + last {
+                        for i in 0..nx {
+                            let south = (jj > 0).then(|| g.c(i, jj - 1));
+                            let north = (jj < ny).then(|| g.c(i, jj));
+                            limit(g.v(i, jj), south, north);
+                        }
+                    }
+                }
+            }
+        },
+    );
 }
 
 /// The solids as the sweeps see them: the solid fraction α of every cell and of every
