@@ -305,11 +305,7 @@ impl Vof {
                     let (g, compress, fl, vel) = (*g, &compress[..], &fl[..], vel);
                     for j in rows {
                         for i in 0..nx {
-                            let (lo, hi) = if along_x {
-                                (g.u(i, j), g.u(i + 1, j))
-                            } else {
-                                (g.v(i, j), g.v(i, j + 1))
-                            };
+                            let (lo, hi) = sweep_faces(&g, along_x, i, j);
                             let c = g.c(i, j);
                             phi[c] += -(fl[hi] - fl[lo]) + compress[c] * (vel[hi] - vel[lo]) * k;
                         }
@@ -343,11 +339,7 @@ impl Vof {
                         let (g, compress, fl, vel) = (*g, &compress[..], &fl[..], vel);
                         for j in rows {
                             for i in 0..nx {
-                                let (m, p) = if along_x {
-                                    (g.u(i, j), g.u(i + 1, j))
-                                } else {
-                                    (g.v(i, j), g.v(i, j + 1))
-                                };
+                                let (m, p) = sweep_faces(&g, along_x, i, j);
                                 let c = g.c(i, j);
                                 let (a, am, ap) = (cell[c], face_solid[m], face_solid[p]);
                                 // A covered cell takes only what crosses its open faces: its
@@ -418,6 +410,16 @@ impl Vof {
     }
 }
 
+/// The faces a sweep along x (or y) crosses at cell (i, j): (low side, high side).
+#[inline]
+fn sweep_faces(g: &Grid, along_x: bool, i: usize, j: usize) -> (usize, usize) {
+    if along_x {
+        (g.u(i, j), g.u(i + 1, j))
+    } else {
+        (g.v(i, j), g.v(i, j + 1))
+    }
+}
+
 /// A donor this close to φ = 1 counts as full for `limit_outflow`: φ = ψ / (1 − α)* of a
 /// cut cell with a small fluid part carries round-off far above 1e-12 (limiting such cells
 /// lets a disk resting on the floor creep 7e-7 m in 0.5 s, against 7.5e-12 m).
@@ -442,13 +444,6 @@ fn limit_outflow(
     scale: &mut [f64],
 ) {
     let nx = g.nx;
-    let faces = |i: usize, j: usize| {
-        if along_x {
-            (g.u(i, j), g.u(i + 1, j))
-        } else {
-            (g.v(i, j), g.v(i, j + 1))
-        }
-    };
     // each cell's share of its outflow that it holds: 1 unless it would give more
     let fl = &*flux;
     // whether any cell is limited (an OR: the same whatever the bands)
@@ -466,7 +461,7 @@ fn limit_outflow(
                     if phi[c] >= 1.0 - FULL {
                         continue;
                     }
-                    let (m, p) = faces(i, j);
+                    let (m, p) = sweep_faces(g, along_x, i, j);
                     let out = fl[p].max(0.0) - fl[m].min(0.0);
                     let held = liquid[c].max(0.0);
                     if out > held {
