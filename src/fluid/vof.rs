@@ -14,7 +14,6 @@ use super::grid::Grid;
 use crate::par::{self, Band};
 use crate::scene::Side;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Fractions closer than this to 0 or 1 are treated as uniform cells (flux = σ φ).
 const UNIFORM: f64 = 1e-12;
@@ -92,10 +91,12 @@ pub struct Vof {
     /// Liquid that entered and left through the boundary in the last step [fraction of h²].
     pub entered: f64,
     pub left: f64,
-    /// With solids: the share of its outflow each cell can give in this sweep
-    /// (`limit_outflow`); scratch, sized on first use.
+    /// With solids: the share of its outflow each cell can give in this sweep, and whether
+    /// a row has a cell that gives less than all (`limit_outflow`); scratch, sized on first use.
     #[serde(skip)]
     outflow_scale: Vec<f64>,
+    #[serde(skip)]
+    limited_rows: Vec<bool>,
 }
 
 impl Vof {
@@ -113,6 +114,7 @@ impl Vof {
             entered: 0.0,
             left: 0.0,
             outflow_scale: Vec::new(),
+            limited_rows: Vec::new(),
         }
     }
 
@@ -315,16 +317,12 @@ impl Vof {
             Some(s) => {
                 let face_solid = if along_x { s.u_face } else { s.v_face };
                 if self.outflow_scale.len() != phi.len() {
-                    self.outflow_scale.resize(phi.len(), 1.0); // (after a checkpoint's restore)
+                    // (after a checkpoint's restore)
+                    self.outflow_scale.resize(phi.len(), 1.0);
+                    self.limited_rows.resize(ny, false);
                 }
-                limit_outflow(
-                    g,
-                    &mut flux,
-                    phi,
-                    s.liquid,
-                    along_x,
-                    &mut self.outflow_scale,
-                );
+                let work = (&mut self.outflow_scale[..], &mut self.limited_rows[..]);
+                limit_outflow(g, &mut flux, phi, s.liquid, along_x, work);
                 let (compress, fl, cell) = (&self.compress, &flux, s.cell);
                 let out = (
                     Band::new(phi, 0, nx),
@@ -441,43 +439,34 @@ fn limit_outflow(
     phi: &[f64],
     liquid: &[f64],
     along_x: bool,
-    scale: &mut [f64],
+    (scale, limited): (&mut [f64], &mut [bool]),
 ) {
-    let nx = g.nx;
+    let (nx, ny) = (g.nx, g.ny);
     // each cell's share of its outflow that it holds: 1 unless it would give more
     let fl = &*flux;
-    // whether any cell is limited (an OR: the same whatever the bands)
-    let limited = AtomicBool::new(false);
-    let any = &limited;
-    par::for_rows(
-        0..g.ny,
-        nx,
-        Band::new(scale, 0, nx),
-        move |rows, mut scale| {
-            for j in rows {
-                for i in 0..nx {
-                    let c = g.c(i, j);
-                    scale[c] = 1.0;
-                    if phi[c] >= 1.0 - FULL {
-                        continue;
-                    }
-                    let (m, p) = sweep_faces(g, along_x, i, j);
-                    let out = fl[p].max(0.0) - fl[m].min(0.0);
-                    let held = liquid[c].max(0.0);
-                    if out > held {
-                        scale[c] = held / out;
-                        any.store(true, Ordering::Relaxed);
-                    }
+    let out = (Band::new(scale, 0, nx), Band::new(limited, 0, 1));
+    par::for_rows(0..ny, nx, out, move |rows, (mut scale, mut limited)| {
+        for j in rows {
+            limited[j] = false;
+            for i in 0..nx {
+                let c = g.c(i, j);
+                scale[c] = 1.0;
+                if phi[c] >= 1.0 - FULL {
+                    continue;
+                }
+                let (m, p) = sweep_faces(g, along_x, i, j);
+                let out = fl[p].max(0.0) - fl[m].min(0.0);
+                let held = liquid[c].max(0.0);
+                if out > held {
+                    scale[c] = held / out;
+                    limited[j] = true;
                 }
             }
-        },
-    );
-    if !limited.into_inner() {
-        return;
-    }
+        }
+    });
     // each face's flux scaled by its donor's share (the upwind cell inside the box gives
-    // what crosses; x · 1 = x, so an unlimited donor leaves it bit for bit)
-    let (scale, ny) = (&*scale, g.ny);
+    // what crosses), in the rows that hold a limited donor
+    let (scale, limited) = (&*scale, &*limited);
     let stride = if along_x { nx + 1 } else { nx };
     par::for_rows(
         0..ny,
@@ -493,15 +482,23 @@ fn limit_outflow(
             };
             for j in rows {
                 if along_x {
+                    if !limited[j] {
+                        continue;
+                    }
                     for i in 0..=nx {
                         let west = (i > 0).then(|| g.c(i - 1, j));
                         let east = (i < nx).then(|| g.c(i, j));
                         limit(g.u(i, j), west, east);
                     }
                 } else {
-                    // row j's south faces, and the top boundary's with the last row
+                    // row j's south faces (donors in rows j − 1 and j), and the top boundary's
+                    // with the last row
                     let last = if j + 1 == ny { 1 } else { 0 };
                     for jj in j..=j + last {
+                        let below = jj > 0 && limited[jj - 1];
+                        if !below && !(jj < ny && limited[jj]) {
+                            continue;
+                        }
                         for i in 0..nx {
                             let south = (jj > 0).then(|| g.c(i, jj - 1));
                             let north = (jj < ny).then(|| g.c(i, jj));
