@@ -495,8 +495,8 @@ fn limit_outflow(
                     // with the last row
                     let last = if j + 1 == ny { 1 } else { 0 };
                     for jj in j..=j + last {
-                        let below = jj > 0 && limited[jj - 1];
-                        if !below && !(jj < ny && limited[jj]) {
+                        let donor_limited = (jj > 0 && limited[jj - 1]) || (jj < ny && limited[jj]);
+                        if !donor_limited {
                             continue;
                         }
                         for i in 0..nx {
