@@ -175,19 +175,20 @@ fn floating_disk(
     load(centre + above)
 }
 
-/// Floating disks (σ/ρ = 0.25, 0.5, 0.75, references §3) on a `cells`² grid, released
+/// The floating disks' density ratios σ/ρ (references §3).
+const FLOATING_DENSITY_RATIOS: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// Floating disks (`FLOATING_DENSITY_RATIOS`) on a `cells`² grid, released
 /// `above` m over Archimedes' centre: a viscous liquid (5 Pa s) damps the release, and the
 /// gas currents beside the three-phase cells keep a heave going, so the equilibrium is the
 /// mean over 2–6 s. Returns, per density, the mean's offset from Archimedes' centre and the
 /// heave's standard deviation, in cells.
-fn floating_offsets(cells: usize, above: f64, sets: &[&str]) -> Vec<(f64, f64)> {
+fn floating_offsets(cells: usize, above: f64) -> Vec<(f64, f64)> {
     let h = 1.0 / cells as f64;
-    let mut sets = sets.to_vec();
-    sets.push("fluid.liquid.viscosity=5.0");
-    [0.25, 0.5, 0.75]
+    FLOATING_DENSITY_RATIOS
         .iter()
         .map(|&s| {
-            let loaded = floating_disk(cells, s, above, 6.0, &sets);
+            let loaded = floating_disk(cells, s, above, 6.0, &["fluid.liquid.viscosity=5.0"]);
             let (_sim, frames) = common::run(&loaded);
             // the liquid volume stays within 1e-10 (the tests below)
             let liquid = frames[0].liquid_volume.unwrap();
@@ -216,7 +217,7 @@ fn floating_offsets(cells: usize, above: f64, sets: &[&str]) -> Vec<(f64, f64)> 
 
 /// Asserts every offset within `offset` cells and every standard deviation under `heave`.
 fn assert_floating(runs: &[(f64, f64)], offset: f64, heave: f64, what: &str) {
-    for (&(off, spread), s) in runs.iter().zip([0.25, 0.5, 0.75]) {
+    for (&(off, spread), s) in runs.iter().zip(FLOATING_DENSITY_RATIOS) {
         assert!(
             off.abs() < offset,
             "σ/ρ = {s}, {what}: centre {off:+.3} cells from Archimedes' (bound {offset})"
@@ -234,9 +235,9 @@ fn light_disks_float_at_their_archimedes_draft() {
     // 0.09 cells. Released 1 cm (0.64 cells) above: −0.08, +0.05, +0.25 cells, standard
     // deviations 0.08, 0.19, 0.11; the no-slip rim carries gas below the waterline and holds
     // some of it there, so a plunge leaves the disk higher (docs/validation.md).
-    let at = floating_offsets(64, 0.0, &[]);
+    let at = floating_offsets(64, 0.0);
     assert_floating(&at, 0.25, 0.3, "released at the draft");
-    let dropped = floating_offsets(64, 0.01, &[]);
+    let dropped = floating_offsets(64, 0.01);
     assert_floating(&dropped, 0.5, 0.3, "released 1 cm above");
 }
 
@@ -248,7 +249,7 @@ fn light_disks_float_at_their_archimedes_draft_at_128() {
     // sets the 4 s mean to a few tenths of a cell (a placement under a micrometre away gave
     // +0.73 for σ/ρ = 0.75), and a quarter cell is not met at 128² (docs/validation.md). The
     // bounds cover that spread.
-    let at = floating_offsets(128, 0.0, &[]);
+    let at = floating_offsets(128, 0.0);
     assert_floating(&at, 0.9, 0.8, "released at the draft");
 }
 
