@@ -2,10 +2,14 @@
 //! coupled"): the disks are one more phase of the same flow.
 //!
 //! - `rasterize`: the solid fraction α of every cell and every staggered face, from each
-//!   disk's geometry, only in the cells near it; the cell solid mass Σ α_k σ_k.
-//! - `fluid_forces`: Eq. 4, f_i = Σ_cells α_k ΔV σ_k [−(1/ρ) ∂p/∂x_i + viscous], with the
-//!   projection's own face accelerations averaged to cell centres; with viscosity the
-//!   torque Σ r × f_cell as well (pressure through a disk's centre exerts none).
+//!   disk's geometry, only in the cells near it, each set scaled to the disk's exact area;
+//!   the solid mass Σ α_k σ_k of the cells and the faces, and the faces' share of the
+//!   boundary's normal, for the projection's face densities (fluid/laminate.rs).
+//! - `fluid_forces`: Eq. 4 on the staggered faces, f_i = Σ_faces α_f h² σ_k a_i, with a_i
+//!   the acceleration the projection gives the solid part of each face (−(1/σ) ∂p/∂x_i
+//!   along the boundary, the face's own across it) plus the viscous increment; with
+//!   viscosity the torque Σ r × f_face as well (pressure through a disk's centre exerts
+//!   none).
 //! - `impose_rigid_velocity`: u* ← (1 − α_f) u* + α_f (v + ω × (x − x_c)) on the faces a
 //!   disk covers, before the projection, with (v, ω) the disk's free motion over the step
 //!   (gravity and its spring, no fluid force): the projection then treats the solid as a
@@ -21,6 +25,7 @@
 //!   cannot overshoot it (docs/method.md, "The rim's momentum, added to Eq. 4").
 
 use crate::contact::Bodies;
+use crate::fluid::laminate::{face_fluid_density, normal_share, solid_mobility};
 use crate::fluid::Fluid;
 use serde::{Deserialize, Serialize};
 
@@ -50,6 +55,26 @@ fn disk_square_fraction(cx: f64, cy: f64, r: f64, x0: f64, y0: f64, h: f64) -> f
         }
     }
     inside as f64 / (SUBSAMPLES * SUBSAMPLES) as f64
+}
+
+/// Scales the cut entries (α < 1) of one footprint list so that Σ α = `area` (in cells).
+fn scale_to_area(list: &mut [(usize, f64)], area: f64) {
+    let (mut full, mut cut) = (0.0, 0.0);
+    for &(_, a) in list.iter() {
+        if a >= 1.0 {
+            full += 1.0;
+        } else {
+            cut += a;
+        }
+    }
+    if cut > 0.0 {
+        let scale = ((area - full) / cut).max(0.0);
+        for (_, a) in list.iter_mut() {
+            if *a < 1.0 {
+                *a = (*a * scale).min(1.0);
+            }
+        }
+    }
 }
 
 /// The cells (and faces) one disk covers, with their fractions; reused every step.
@@ -132,9 +157,11 @@ impl Coupling {
         }
         for &(f, _) in &fp.u_faces {
             solids.u_face[f] = 0.0;
+            solids.u_mass[f] = 0.0;
         }
         for &(f, _) in &fp.v_faces {
             solids.v_face[f] = 0.0;
+            solids.v_mass[f] = 0.0;
         }
     }
 
@@ -154,9 +181,11 @@ impl Coupling {
                 }
                 for &(f, _) in &fp.u_faces {
                     solids.u_face[f] = 0.0;
+                    solids.u_mass[f] = 0.0;
                 }
                 for &(f, _) in &fp.v_faces {
                     solids.v_face[f] = 0.0;
+                    solids.v_mass[f] = 0.0;
                 }
             }
         }
@@ -170,63 +199,76 @@ impl Coupling {
             let lo = |x: f64| ((x - r) / h - 1.0).floor().max(0.0) as usize;
             let hi = |x: f64, n: usize| (((x + r) / h + 1.0).ceil() as usize).min(n);
             let (i0, i1, j0, j1) = (lo(s.x), hi(s.x, nx), lo(s.y), hi(s.y, ny));
-            let (mut full, mut cut) = (0.0, 0.0);
             for j in j0..j1 {
                 for i in i0..i1 {
                     let a = disk_square_fraction(s.x, s.y, r, i as f64 * h, j as f64 * h, h);
                     if a > 0.0 {
                         fp.cells.push((g.c(i, j), a));
-                        if a >= 1.0 {
-                            full += 1.0;
+                    }
+                }
+            }
+            // u-face control volumes: squares centred on (i h, (j + ½) h). Those of the
+            // boundary faces hold no velocity to move: what of the disk lies in their inner
+            // halves is left out of the faces' share of its area.
+            let [mut beside_u, mut beside_v] = [0.0; 2];
+            for j in j0..j1 {
+                for i in i0..=i1.min(nx) {
+                    let a =
+                        disk_square_fraction(s.x, s.y, r, (i as f64 - 0.5) * h, j as f64 * h, h);
+                    if a > 0.0 {
+                        if i == 0 || i == nx {
+                            beside_u += a;
                         } else {
-                            cut += a;
+                            fp.u_faces.push((g.u(i, j), a));
                         }
                     }
                 }
             }
-            // Scale the cut cells so Σ α h² is the disk's exact area π r²: the solid mass in
-            // the grid then equals the body's mass (neutral buoyancy holds exactly).
-            let scale = if cut > 0.0 {
-                ((std::f64::consts::PI * r * r / (h * h) - full) / cut).max(0.0)
-            } else {
-                1.0
-            };
-            let solids = fluid.solids_mut();
-            for (c, a) in fp.cells.iter_mut() {
-                if *a < 1.0 {
-                    *a = (*a * scale).min(1.0);
-                }
-                solids.cell[*c] = (solids.cell[*c] + *a).min(1.0);
-                solids.mass[*c] += *a * sigma;
-                solids.covered.push(*c);
-            }
-            // u-face control volumes: squares centred on (i h, (j + ½) h)
-            for j in j0..j1 {
-                for i in i0.max(1)..i1.min(nx) {
-                    let a =
-                        disk_square_fraction(s.x, s.y, r, (i as f64 - 0.5) * h, j as f64 * h, h);
-                    if a > 0.0 {
-                        fp.u_faces.push((g.u(i, j), a));
-                        solids.u_face[g.u(i, j)] = (solids.u_face[g.u(i, j)] + a).min(1.0);
-                    }
-                }
-            }
-            for j in j0.max(1)..j1.min(ny) {
+            for j in j0..=j1.min(ny) {
                 for i in i0..i1 {
                     let a =
                         disk_square_fraction(s.x, s.y, r, i as f64 * h, (j as f64 - 0.5) * h, h);
                     if a > 0.0 {
-                        fp.v_faces.push((g.v(i, j), a));
-                        solids.v_face[g.v(i, j)] = (solids.v_face[g.v(i, j)] + a).min(1.0);
+                        if j == 0 || j == ny {
+                            beside_v += a;
+                        } else {
+                            fp.v_faces.push((g.v(i, j), a));
+                        }
                     }
                 }
+            }
+            // Σ α h² is the disk's exact area π r² on the cells and on each set of faces:
+            // the solid mass in the grid, and in the projection, is the body's mass
+            // (neutral buoyancy holds exactly).
+            let area = std::f64::consts::PI * r * r / (h * h);
+            scale_to_area(&mut fp.cells, area);
+            scale_to_area(&mut fp.u_faces, area - beside_u);
+            scale_to_area(&mut fp.v_faces, area - beside_v);
+            let solids = fluid.solids_mut();
+            for &(c, a) in &fp.cells {
+                solids.cell[c] = (solids.cell[c] + a).min(1.0);
+                solids.mass[c] += a * sigma;
+                solids.covered.push(c);
+            }
+            for &(f, a) in &fp.u_faces {
+                let (i, j) = (f % (nx + 1), f / (nx + 1));
+                solids.u_face[f] = (solids.u_face[f] + a).min(1.0);
+                solids.u_mass[f] += a * sigma;
+                solids.u_normal[f] = normal_share(i as f64 * h - s.x, (j as f64 + 0.5) * h - s.y);
+            }
+            for &(f, a) in &fp.v_faces {
+                let (i, j) = (f % nx, f / nx);
+                solids.v_face[f] = (solids.v_face[f] + a).min(1.0);
+                solids.v_mass[f] += a * sigma;
+                solids.v_normal[f] = normal_share(j as f64 * h - s.y, (i as f64 + 0.5) * h - s.x);
             }
         }
     }
 
-    /// Σ_cells α_k ΔV σ_k a_cell over disk k's footprint, and its moment about the centre:
-    /// a_cell = the mean of the two face accelerations in each direction (pressure, plus
-    /// the viscous increments / Δt when given).
+    /// Eq. 4 over disk k's faces, Σ_faces α_f h² σ_k a_solid, and its moment about the
+    /// centre: a_solid is what the solid part of each face control volume takes of the
+    /// projection's pressure gradient (laminate.rs; the face's own acceleration where the
+    /// disk covers it whole), plus the face's viscous increment / Δt when given.
     fn integrate(
         &self,
         k: usize,
@@ -237,22 +279,45 @@ impl Coupling {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
         let s = bodies.state(k);
-        let solid_density = bodies.particles.props(k).density * g.cell_area();
-        let [mut fx, mut fy, mut torque] = [0.0; 3];
-        for &(c, a) in &self.footprints[k].cells {
-            let (i, j) = (c % nx, c / nx);
-            let (w, e, so, n) = (g.u(i, j), g.u(i + 1, j), g.v(i, j), g.v(i, j + 1));
-            let mut ax = 0.5 * (fluid.accel_x[w] + fluid.accel_x[e]);
-            let mut ay = 0.5 * (fluid.accel_y[so] + fluid.accel_y[n]);
-            if let Some((du, dv, dt)) = viscous {
-                ax += 0.5 * (du[w] + du[e]) / dt;
-                ay += 0.5 * (dv[so] + dv[n]) / dt;
+        let sigma = bodies.particles.props(k).density;
+        let solid_density = sigma * g.cell_area();
+        let (p, rho, alpha) = (
+            fluid.pressure(),
+            fluid.fluid_density(),
+            fluid.solid_fraction(),
+        );
+        let fp = &self.footprints[k];
+        // the solid part's acceleration on a face between cells `lo` and `hi`
+        let solid_accel = |a: f64, accel: f64, lo: usize, hi: usize, normal: f64| {
+            if a >= 1.0 {
+                return accel;
             }
-            let m = a * solid_density; // solid mass in the cell
-            fx += m * ax;
-            fy += m * ay;
-            let (rx, ry) = ((i as f64 + 0.5) * h - s.x, (j as f64 + 0.5) * h - s.y);
-            torque += m * (rx * ay - ry * ax);
+            let gradient = (p[hi] - p[lo]) / h;
+            let fluid_density = face_fluid_density([rho[lo], rho[hi]], [alpha[lo], alpha[hi]]);
+            -gradient * solid_mobility(a, a * sigma, fluid_density, normal, sigma)
+        };
+        let [mut fx, mut fy, mut torque] = [0.0; 3];
+        for &(f, a) in &fp.u_faces {
+            let (i, j) = (f % (nx + 1), f / (nx + 1));
+            let (rx, ry) = (i as f64 * h - s.x, (j as f64 + 0.5) * h - s.y);
+            let normal = normal_share(rx, ry);
+            let mut ax = solid_accel(a, fluid.accel_x[f], g.c(i - 1, j), g.c(i, j), normal);
+            if let Some((du, _, dt)) = viscous {
+                ax += du[f] / dt;
+            }
+            fx += a * solid_density * ax;
+            torque -= a * solid_density * ry * ax;
+        }
+        for &(f, a) in &fp.v_faces {
+            let (i, j) = (f % nx, f / nx);
+            let (rx, ry) = ((i as f64 + 0.5) * h - s.x, j as f64 * h - s.y);
+            let normal = normal_share(ry, rx);
+            let mut ay = solid_accel(a, fluid.accel_y[f], g.c(i, j - 1), g.c(i, j), normal);
+            if let Some((_, dv, dt)) = viscous {
+                ay += dv[f] / dt;
+            }
+            fy += a * solid_density * ay;
+            torque += a * solid_density * rx * ay;
         }
         [fx, fy, torque]
     }
@@ -290,14 +355,16 @@ impl Coupling {
     /// projection then adds to the solid the same pressure acceleration Eq. 4 gives the
     /// body, and what it leaves is divergence-free. Keeps the momentum per time the blend
     /// takes from the liquid in each face's fluid part, (1 − α_f) ρ_f α_f (u* − u_rigid) h²
-    /// / Δt with ρ_f the mean fluid density of the face's two cells, for `fluid_forces`.
+    /// / Δt with ρ_f the face's fluid density (laminate.rs), for `fluid_forces`.
     pub fn impose_rigid_velocity(&mut self, bodies: &Bodies, fluid: &mut Fluid, dt: f64) {
         let g = *fluid.grid();
         let (nx, h) = (g.nx, g.h);
         let area = g.cell_area();
         let per_time = area / dt;
         let rim_on = self.rim_momentum;
-        let (u, v, rho) = fluid.u_faces_and_fluid_density();
+        let (u, v, rho, solid) = fluid.u_faces_and_fluid_density();
+        let fluid_density =
+            |c0: usize, c1: usize| face_fluid_density([rho[c0], rho[c1]], [solid[c0], solid[c1]]);
         for (k, fp) in self.footprints.iter_mut().enumerate() {
             let s = bodies.state(k);
             let [vx, vy, omega] = bodies.free_velocity(k, dt);
@@ -309,7 +376,7 @@ impl Coupling {
                 let rigid = vx - omega * (y - s.y);
                 if rim_on {
                     // (1 − α_f) ρ_f: the face's fluid part, mass per h²
-                    let fluid_part = (1.0 - a) * 0.5 * (rho[g.c(i - 1, j)] + rho[g.c(i, j)]);
+                    let fluid_part = (1.0 - a) * fluid_density(g.c(i - 1, j), g.c(i, j));
                     let taken = fluid_part * a * (u[f] - rigid);
                     px += taken;
                     moment -= (y - s.y) * taken;
@@ -323,7 +390,7 @@ impl Coupling {
                 let x = (i as f64 + 0.5) * h;
                 let rigid = vy + omega * (x - s.x);
                 if rim_on {
-                    let fluid_part = (1.0 - a) * 0.5 * (rho[g.c(i, j - 1)] + rho[g.c(i, j)]);
+                    let fluid_part = (1.0 - a) * fluid_density(g.c(i, j - 1), g.c(i, j));
                     let taken = fluid_part * a * (v[f] - rigid);
                     py += taken;
                     moment += (x - s.x) * taken;

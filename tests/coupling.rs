@@ -94,9 +94,12 @@ fn released_disk_starts_with_the_added_mass_acceleration() {
             err[2] < err[1] && err[1] < err[0],
             "error must fall with the grid: {err:?}"
         );
-        assert!(err[2] < 0.05, "256² error {} > 5 %", err[2]);
+        // Measured 1.4 / 0.4 / 0.2 % (σ = 2000) and 2.1 / 1.5 / 0.8 % (σ = 500) at 64² /
+        // 128² / 256²: the target is 3 % at 128².
+        assert!(err[1] < 0.03, "128² error {} > 3 %", err[1]);
+        assert!(err[2] < 0.012, "256² error {} > 1.2 %", err[2]);
         assert!(
-            ((extrapolated - theory) / theory).abs() < 0.02,
+            ((extrapolated - theory) / theory).abs() < 0.005,
             "extrapolated {extrapolated} vs {theory}"
         );
         // and clearly not the buoyancy-only value
@@ -374,13 +377,12 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
         runs.push((start_err, coast_loss, worst_identity));
     }
     // Measured (docs/validation.md); the bounds are the measured values with ~20 % margin.
-    // The identity is first order in h and must fall with the grid. The impulsive start,
-    // with the rim's momentum an inelastic exchange with the liquid the blend moves, is
-    // within 1.3 % at every grid but not monotone (0.5 / 1.3 / 0.8 %).
+    // The identity and the impulsive start are first order in h and must fall with the
+    // grid (the start 2.2 / 1.4 / 0.7 % below theory at 64² / 128² / 256²).
     let falls = |k: fn(&(f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
     let finest = runs[2];
     assert!(
-        runs.iter().all(|r| r.0 < 0.016),
+        falls(|r| r.0) && runs[0].0 < 0.027 && finest.0 < 0.009,
         "impulsive start: {runs:?}"
     );
     assert!(

@@ -13,6 +13,7 @@ mod diagnostics;
 mod displace;
 pub mod grid;
 mod init;
+pub mod laminate;
 pub mod pressure;
 pub mod viscous;
 pub mod vof;
@@ -28,6 +29,11 @@ pub struct SolidsMut<'a> {
     pub mass: &'a mut [f64],
     pub u_face: &'a mut [f64],
     pub v_face: &'a mut [f64],
+    /// Solid mass per unit volume of every u- and v-face control volume, Σ α_f,k σ_k.
+    pub u_mass: &'a mut [f64],
+    pub v_mass: &'a mut [f64],
+    pub u_normal: &'a mut [f64],
+    pub v_normal: &'a mut [f64],
     /// The cells covered now and before (`Fluid::covered`, `Fluid::vacated`).
     pub covered: &'a mut Vec<usize>,
     pub vacated: &'a mut Vec<usize>,
@@ -54,6 +60,11 @@ pub struct Fluid {
     /// Solid fraction of every u- and v-face control volume (coupling.rs).
     solid_u: Vec<f64>,
     solid_v: Vec<f64>,
+    /// Solid mass per unit volume of every u- and v-face control volume (coupling.rs).
+    solid_u_mass: Vec<f64>,
+    solid_v_mass: Vec<f64>,
+    solid_u_normal: Vec<f64>,
+    solid_v_normal: Vec<f64>,
     /// Liquid volume fraction of each whole cell, ψ = φ (1 − α): what the VOF conserves
     /// where solids cut the grid (displace.rs).
     liquid: Vec<f64>,
@@ -124,6 +135,10 @@ impl Fluid {
             solid_mass: vec![0.0; grid.cells()],
             solid_u: Vec::new(),
             solid_v: Vec::new(),
+            solid_u_mass: Vec::new(),
+            solid_v_mass: Vec::new(),
+            solid_u_normal: Vec::new(),
+            solid_v_normal: Vec::new(),
             liquid: Vec::new(),
             carried_open: Vec::new(),
             transported: false,
@@ -245,6 +260,10 @@ impl Fluid {
             let g = self.grid;
             self.solid_u = vec![0.0; g.u_faces()];
             self.solid_v = vec![0.0; g.v_faces()];
+            self.solid_u_mass = vec![0.0; g.u_faces()];
+            self.solid_v_mass = vec![0.0; g.v_faces()];
+            self.solid_u_normal = vec![0.0; g.u_faces()];
+            self.solid_v_normal = vec![0.0; g.v_faces()];
             self.liquid = self.phi.clone(); // no solid yet: ψ = φ
             self.carried_open = vec![1.0; g.cells()];
             self.displacement = displace::Displacement::new(&g);
@@ -254,6 +273,10 @@ impl Fluid {
             mass: &mut self.solid_mass,
             u_face: &mut self.solid_u,
             v_face: &mut self.solid_v,
+            u_mass: &mut self.solid_u_mass,
+            v_mass: &mut self.solid_v_mass,
+            u_normal: &mut self.solid_u_normal,
+            v_normal: &mut self.solid_v_normal,
             covered: &mut self.covered,
             vacated: &mut self.vacated,
         }
@@ -322,9 +345,13 @@ impl Fluid {
     }
 
     /// The face velocities to change, and the cells' fluid density ρ = φ ρ_l + (1 − φ) ρ_g
-    /// (without the solids) to weigh the change by.
-    pub fn u_faces_and_fluid_density(&mut self) -> (&mut [f64], &mut [f64], &[f64]) {
-        (&mut self.u, &mut self.v, &self.rho)
+    /// (without the solids) and solid fraction, to weigh the change by.
+    pub fn u_faces_and_fluid_density(&mut self) -> (&mut [f64], &mut [f64], &[f64], &[f64]) {
+        (&mut self.u, &mut self.v, &self.rho, &self.solid)
+    }
+
+    pub fn fluid_density(&self) -> &[f64] {
+        &self.rho
     }
 
     pub fn gravity(&self) -> [f64; 2] {
@@ -463,11 +490,23 @@ impl Fluid {
             });
         }
         let rho: &[f64] = if self.has_solids {
+            self.pressure.set_coefficients_with_solids(
+                &self.rho,
+                pressure::FaceSolids {
+                    cell_fraction: &self.solid,
+                    u_fraction: &self.solid_u,
+                    u_mass: &self.solid_u_mass,
+                    v_fraction: &self.solid_v,
+                    v_mass: &self.solid_v_mass,
+                    u_normal: &self.solid_u_normal,
+                    v_normal: &self.solid_v_normal,
+                },
+            );
             &self.rho_mix
         } else {
+            self.pressure.set_coefficients(&self.rho);
             &self.rho
         };
-        self.pressure.set_coefficients(rho);
         if let Some(b) = &self.boundary {
             for side in Side::ALL {
                 for (k, face) in b.faces(side).iter().enumerate() {

@@ -17,6 +17,7 @@
 //! V-cycle runs in f32 (half the bytes for its memory-bound sweeps); CG, its operator and
 //! the velocity correction are f64.
 
+use super::laminate::{face_fluid_density, face_mobility};
 use crate::par::{self, Band, Shared};
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Mul, Sub};
@@ -47,6 +48,21 @@ where
 #[inline]
 fn padded(nx: usize, i: usize, j: usize) -> usize {
     (j + 1) * (nx + 2) + i + 1
+}
+
+/// The solids on the faces, for `Pressure::set_coefficients_with_solids`, indexed as the
+/// velocity faces: the cells' solid fraction α (for the faces' fluid density), the solid fraction α_f of each u- and v-face control volume, its solid
+/// mass per unit volume m_f = Σ_k α_f,k σ_k [kg/m³] and the share n² of the face's
+/// direction along the boundary's normal (laminate.rs).
+#[derive(Clone, Copy)]
+pub struct FaceSolids<'a> {
+    pub cell_fraction: &'a [f64],
+    pub u_fraction: &'a [f64],
+    pub u_mass: &'a [f64],
+    pub v_fraction: &'a [f64],
+    pub v_mass: &'a [f64],
+    pub u_normal: &'a [f64],
+    pub v_normal: &'a [f64],
 }
 
 /// The finest operator in f64, the one CG solves and the velocity correction uses.
@@ -374,6 +390,44 @@ impl Pressure {
                     let a = ay.slice_mut(padded(nx, 0, j)..padded(nx, 0, j) + nx);
                     for ((a, &s), &n) in a.iter_mut().zip(below).zip(above) {
                         *a = 2.0 / (s + n);
+                    }
+                }
+            }
+        });
+    }
+
+    /// All face coefficients with solids in the grid: a_f = 1/ρ_f of each face's own
+    /// control volume, solid and fluid (laminate.rs); where no solid is, the same as
+    /// `set_coefficients`.
+    pub fn set_coefficients_with_solids(&mut self, rho: &[f64], solids: FaceSolids) {
+        let (nx, ny) = (self.op.nx, self.op.ny);
+        let s = nx + 2;
+        let out = (
+            Band::new(&mut self.op.ax, s, s),
+            Band::new(&mut self.op.ay, s, s),
+        );
+        let alpha = solids.cell_fraction;
+        // the face between cells c0 and c1, with its solids at index f
+        let coefficient = move |c0: usize, c1: usize, fraction: f64, mass: f64, normal: f64| {
+            let fluid = face_fluid_density([rho[c0], rho[c1]], [alpha[c0], alpha[c1]]);
+            face_mobility(fraction, mass, fluid, normal)
+        };
+        par::for_rows(0..ny, 2 * nx, out, move |rows, (mut ax, mut ay)| {
+            for j in rows {
+                // the interior x-faces of row j: u-faces (i, j) for i in 1..nx
+                let a = ax.slice_mut(padded(nx, 0, j)..padded(nx, nx - 1, j));
+                for (i, a) in (1..nx).zip(a.iter_mut()) {
+                    let (c, f) = (j * nx + i, j * (nx + 1) + i);
+                    let (fraction, mass) = (solids.u_fraction[f], solids.u_mass[f]);
+                    *a = coefficient(c - 1, c, fraction, mass, solids.u_normal[f]);
+                }
+                if j + 1 < ny {
+                    // the y-faces north of row j: v-faces (i, j + 1)
+                    let a = ay.slice_mut(padded(nx, 0, j)..padded(nx, 0, j) + nx);
+                    for (i, a) in a.iter_mut().enumerate() {
+                        let (c, f) = (j * nx + i, (j + 1) * nx + i);
+                        let (fraction, mass) = (solids.v_fraction[f], solids.v_mass[f]);
+                        *a = coefficient(c, c + nx, fraction, mass, solids.v_normal[f]);
                     }
                 }
             }

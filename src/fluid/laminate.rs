@@ -1,0 +1,88 @@
+//! A face whose control volume a disk's boundary crosses, in the projection (docs/method.md,
+//! "The rim in the projection").
+//!
+//! At the scale of one cell the boundary is straight: the control volume is a laminate of
+//! solid (fraction α, solid mass m = Σ α σ per unit volume) and fluid of density ρ̄ (the
+//! mean of the face's two cells). Across the layers the velocity is continuous and the
+//! pressure gradient splits between them, so the face sees the arithmetic mean density
+//! m + (1 − α) ρ̄; along them the pressure gradient is shared and each layer accelerates
+//! by its own 1/density, so the face sees α/σ + (1 − α)/ρ̄ (the harmonic mean). A face
+//! mixes the two by n², the square of its direction's share along the boundary's normal.
+//! The arithmetic mean in both directions holds the liquid beside the boundary to the
+//! solid as if it were part of it, and the added mass grows by a layer of about half a
+//! cell.
+
+/// The fluid density ρ̄ of a face's control volume: its two half-cells' fluid, each
+/// weighted by its open part 1 − α (the plain mean where both are covered). A cell that a
+/// solid almost fills holds little fluid, and its φ = ψ/(1 − α) is the least certain.
+#[inline]
+pub fn face_fluid_density(rho: [f64; 2], solid: [f64; 2]) -> f64 {
+    let open = [1.0 - solid[0], 1.0 - solid[1]];
+    let total = open[0] + open[1];
+    if total > 0.0 {
+        (open[0] * rho[0] + open[1] * rho[1]) / total
+    } else {
+        0.5 * (rho[0] + rho[1])
+    }
+}
+
+/// 1/ρ_f of a face: what the projection's operator and its correction use.
+#[inline]
+pub fn face_mobility(alpha: f64, mass: f64, fluid: f64, normal: f64) -> f64 {
+    let across = 1.0 / (mass + (1.0 - alpha) * fluid);
+    if mass <= 0.0 {
+        return across;
+    }
+    let along = alpha * alpha / mass + (1.0 - alpha) / fluid;
+    normal * across + (1.0 - normal) * along
+}
+
+/// What the solid part of the same face (density σ) takes of the pressure gradient: the
+/// face's acceleration across the layers, its own 1/σ along them (Eq. 4 on that face).
+#[inline]
+pub fn solid_mobility(alpha: f64, mass: f64, fluid: f64, normal: f64, sigma: f64) -> f64 {
+    normal / (mass + (1.0 - alpha) * fluid) + (1.0 - normal) / sigma
+}
+
+/// n² of a face whose centre is `along` (in its own direction) and `across` from a disk's
+/// centre: the share of the face's direction along the disk's normal there.
+#[inline]
+pub fn normal_share(along: f64, across: f64) -> f64 {
+    let d2 = along * along + across * across;
+    if d2 > 0.0 {
+        along * along / d2
+    } else {
+        0.5
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_face_is_the_solid_and_an_open_face_the_fluid() {
+        for normal in [0.0, 0.3, 1.0] {
+            assert_eq!(face_mobility(0.0, 0.0, 1000.0, normal), 1.0 / 1000.0);
+            assert!((face_mobility(1.0, 2000.0, 1.0, normal) - 1.0 / 2000.0).abs() < 1e-18);
+            assert!(
+                (solid_mobility(1.0, 2000.0, 1.0, normal, 2000.0) - 1.0 / 2000.0).abs() < 1e-18
+            );
+        }
+    }
+
+    #[test]
+    fn across_the_layers_the_mean_density_along_them_the_mean_mobility() {
+        let (alpha, sigma, rho) = (0.3, 2000.0, 1000.0);
+        let m = alpha * sigma;
+        let arithmetic = 1.0 / (m + (1.0 - alpha) * rho);
+        let harmonic = alpha / sigma + (1.0 - alpha) / rho;
+        assert!((face_mobility(alpha, m, rho, 1.0) - arithmetic).abs() < 1e-18);
+        assert!((face_mobility(alpha, m, rho, 0.0) - harmonic).abs() < 1e-18);
+        // along the layers the solid keeps its own 1/σ, across them it moves with the face
+        assert!((solid_mobility(alpha, m, rho, 0.0, sigma) - 1.0 / sigma).abs() < 1e-18);
+        assert!((solid_mobility(alpha, m, rho, 1.0, sigma) - arithmetic).abs() < 1e-18);
+        // a uniform medium is the same either way
+        assert!((face_mobility(alpha, alpha * rho, rho, 0.4) - 1.0 / rho).abs() < 1e-18);
+    }
+}
