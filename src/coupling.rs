@@ -3,7 +3,7 @@
 //!
 //! - `rasterize`: the solid fraction α of every cell and every staggered face, from each
 //!   disk's geometry, only in the cells near it, each set scaled to the disk's exact area;
-//!   the solid mass Σ α_k σ_k of the cells and the faces, and the faces' share of the
+//!   the solid mass Σ α_k σ_k of the cells and the faces, and each face's share n² of the
 //!   boundary's normal, for the projection's face densities (fluid/laminate.rs).
 //! - `fluid_forces`: Eq. 4 on the staggered faces, f_i = Σ_faces α_f h² σ_k a_i, with a_i
 //!   the acceleration the projection gives the solid part of each face (−(1/σ) ∂p/∂x_i
@@ -25,7 +25,7 @@
 //!   cannot overshoot it (docs/method.md, "The rim's momentum, added to Eq. 4").
 
 use crate::contact::Bodies;
-use crate::fluid::laminate::{face_fluid_density, normal_share, solid_mobility};
+use crate::fluid::laminate::{along_share, face_fluid_density, normal_share, solid_mobility};
 use crate::fluid::Fluid;
 use serde::{Deserialize, Serialize};
 
@@ -286,6 +286,7 @@ impl Coupling {
             fluid.fluid_density(),
             fluid.solid_fraction(),
         );
+        let phases = [fluid.rho_liquid, fluid.rho_gas];
         let fp = &self.footprints[k];
         // the solid part's acceleration on a face between cells `lo` and `hi`
         let solid_accel = |a: f64, accel: f64, lo: usize, hi: usize, normal: f64| {
@@ -294,7 +295,8 @@ impl Coupling {
             }
             let gradient = (p[hi] - p[lo]) / h;
             let fluid_density = face_fluid_density([rho[lo], rho[hi]], [alpha[lo], alpha[hi]]);
-            -gradient * solid_mobility(a, a * sigma, fluid_density, normal, sigma)
+            let along = along_share(normal, fluid_density, phases);
+            -gradient * solid_mobility(a, a * sigma, fluid_density, along, sigma)
         };
         let [mut fx, mut fy, mut torque] = [0.0; 3];
         for &(f, a) in &fp.u_faces {

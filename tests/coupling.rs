@@ -234,26 +234,23 @@ fn assert_floating(runs: &[(f64, f64)], offset: f64, heave: f64, what: &str) {
 
 #[test]
 fn light_disks_float_at_their_archimedes_draft() {
-    // At the draft: measured −0.05, +0.01, +0.10 cells, standard deviations 0.08, 0.11,
-    // 0.09 cells. Released 1 cm (0.64 cells) above: −0.08, +0.05, +0.25 cells, standard
-    // deviations 0.08, 0.19, 0.11; the no-slip rim carries gas below the waterline and holds
-    // some of it there, so a plunge leaves the disk higher (docs/validation.md).
+    // At the draft: measured +0.06, +0.09, +0.17 cells, standard deviations 0.07, 0.10,
+    // 0.15 cells. Released 1 cm (0.64 cells) above: +0.06, +0.08, +0.14 cells, standard
+    // deviations 0.11, 0.03, 0.02 (docs/validation.md).
     let at = floating_offsets(64, 0.0);
     assert_floating(&at, 0.25, 0.3, "released at the draft");
     let dropped = floating_offsets(64, 0.01);
-    assert_floating(&dropped, 0.5, 0.3, "released 1 cm above");
+    assert_floating(&dropped, 0.25, 0.3, "released 1 cm above");
 }
 
 #[test]
 #[ignore = "long (about 8 minutes): three 128² runs to 6 s"]
 fn light_disks_float_at_their_archimedes_draft_at_128() {
-    // Measured at the draft +0.04, +0.21, +0.30 cells, standard deviations 0.17, 0.45, 0.26
-    // cells: the gas currents beside the three-phase cells drive a heave of their own, which
-    // sets the 4 s mean to a few tenths of a cell (a placement under a micrometre away gave
-    // +0.73 for σ/ρ = 0.75), and a quarter cell is not met at 128² (docs/validation.md). The
-    // bounds cover that spread.
+    // Measured at the draft +0.21, +0.18, +0.43 cells, standard deviations 0.18, 0.21, 0.21
+    // cells: the quarter cell is not met for σ/ρ = 0.75 at 128² (docs/validation.md). The
+    // bounds are the measured values with margin.
     let at = floating_offsets(128, 0.0);
-    assert_floating(&at, 0.9, 0.8, "released at the draft");
+    assert_floating(&at, 0.55, 0.35, "released at the draft");
 }
 
 #[test]

@@ -32,6 +32,7 @@ pub struct SolidsMut<'a> {
     /// Solid mass per unit volume of every u- and v-face control volume, Σ α_f,k σ_k.
     pub u_mass: &'a mut [f64],
     pub v_mass: &'a mut [f64],
+    /// The share n² of each face's direction along the boundary's normal there.
     pub u_normal: &'a mut [f64],
     pub v_normal: &'a mut [f64],
     /// The cells covered now and before (`Fluid::covered`, `Fluid::vacated`).
@@ -63,6 +64,7 @@ pub struct Fluid {
     /// Solid mass per unit volume of every u- and v-face control volume (coupling.rs).
     solid_u_mass: Vec<f64>,
     solid_v_mass: Vec<f64>,
+    /// The share n² of each face's direction along the solid boundary's normal there.
     solid_u_normal: Vec<f64>,
     solid_v_normal: Vec<f64>,
     /// Liquid volume fraction of each whole cell, ψ = φ (1 − α): what the VOF conserves
@@ -331,7 +333,8 @@ impl Fluid {
         self.liquid[c] += share * self.phi[c];
     }
 
-    /// Cell mixture density used by the projection [kg/m³].
+    /// Cell mixture density Σ α_k σ_k + (1 − α) ρ [kg/m³]: what an open side's face and the
+    /// diagnosis of a failed solve read (the interior faces have their own, laminate.rs).
     pub fn mixture_density(&self) -> &[f64] {
         if self.has_solids {
             &self.rho_mix
@@ -350,6 +353,7 @@ impl Fluid {
         (&mut self.u, &mut self.v, &self.rho, &self.solid)
     }
 
+    /// The cells' fluid density ρ = φ ρ_l + (1 − φ) ρ_g, without the solids [kg/m³].
     pub fn fluid_density(&self) -> &[f64] {
         &self.rho
     }
@@ -469,9 +473,10 @@ impl Fluid {
     /// Step 4, the projection (Eq. 1) with the mixture density; keeps p, and the face
     /// pressure accelerations for Eq. 4 in `accel_x`, `accel_y`.
     ///
-    /// Face density: the mean of the two cells; the solver keeps the coefficients 1/ρ_f it
-    /// was given and the correction reads them back (one ρ_f in the Poisson operator and
-    /// in the correction, so hydrostatics balance exactly).
+    /// Face density: the mean of the two cells, or with solids that of the face's own
+    /// control volume (laminate.rs); the solver keeps the coefficients 1/ρ_f it was given
+    /// and the correction reads them back (one ρ_f in the Poisson operator and in the
+    /// correction, so hydrostatics balance exactly).
     pub fn project(&mut self, dt: f64) {
         self.project_velocity(dt, true);
     }
@@ -493,6 +498,7 @@ impl Fluid {
             self.pressure.set_coefficients_with_solids(
                 &self.rho,
                 pressure::FaceSolids {
+                    phases: [self.rho_liquid, self.rho_gas],
                     cell_fraction: &self.solid,
                     u_fraction: &self.solid_u,
                     u_mass: &self.solid_u_mass,

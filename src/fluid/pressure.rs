@@ -17,7 +17,7 @@
 //! V-cycle runs in f32 (half the bytes for its memory-bound sweeps); CG, its operator and
 //! the velocity correction are f64.
 
-use super::laminate::{face_fluid_density, face_mobility};
+use super::laminate::{along_share, face_fluid_density, face_mobility};
 use crate::par::{self, Band, Shared};
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Mul, Sub};
@@ -50,12 +50,15 @@ fn padded(nx: usize, i: usize, j: usize) -> usize {
     (j + 1) * (nx + 2) + i + 1
 }
 
-/// The solids on the faces, for `Pressure::set_coefficients_with_solids`, indexed as the
-/// velocity faces: the cells' solid fraction α (for the faces' fluid density), the solid fraction α_f of each u- and v-face control volume, its solid
-/// mass per unit volume m_f = Σ_k α_f,k σ_k [kg/m³] and the share n² of the face's
-/// direction along the boundary's normal (laminate.rs).
+/// The solids on the faces, for `Pressure::set_coefficients_with_solids` (laminate.rs):
+/// the cells' solid fraction α (for the faces' fluid density) and, indexed as the velocity
+/// faces, the solid fraction α_f of each u- and v-face control volume, its solid mass per
+/// unit volume m_f = Σ_k α_f,k σ_k [kg/m³] and the share n² of its direction along the
+/// boundary's normal.
 #[derive(Clone, Copy)]
 pub struct FaceSolids<'a> {
+    /// The liquid's and the gas's density [kg/m³].
+    pub phases: [f64; 2],
     pub cell_fraction: &'a [f64],
     pub u_fraction: &'a [f64],
     pub u_mass: &'a [f64],
@@ -406,11 +409,14 @@ impl Pressure {
             Band::new(&mut self.op.ax, s, s),
             Band::new(&mut self.op.ay, s, s),
         );
-        let alpha = solids.cell_fraction;
+        let (alpha, phases) = (solids.cell_fraction, solids.phases);
         // the face between cells c0 and c1, with its solids at index f
         let coefficient = move |c0: usize, c1: usize, fraction: f64, mass: f64, normal: f64| {
+            if mass == 0.0 {
+                return 2.0 / (rho[c0] + rho[c1]); // no solid in the face's control volume
+            }
             let fluid = face_fluid_density([rho[c0], rho[c1]], [alpha[c0], alpha[c1]]);
-            face_mobility(fraction, mass, fluid, normal)
+            face_mobility(fraction, mass, fluid, along_share(normal, fluid, phases))
         };
         par::for_rows(0..ny, 2 * nx, out, move |rows, (mut ax, mut ay)| {
             for j in rows {
