@@ -253,6 +253,117 @@ fn light_disks_float_at_their_archimedes_draft_at_128() {
     assert_floating(&at, 0.55, 0.35, "released at the draft");
 }
 
+/// A disk of density ratio `s` held at Archimedes' centre by a stiff spring (k = 10⁴ N/m
+/// per unit depth, ten times the waterline's hydrostatic stiffness, critically damped), in
+/// liquid whose surface lies `phase` cells above the grid line at 0.5 m, on a `cells`²
+/// grid, to 2.5 s. The spring holds it within a few hundredths of a cell, so the flow comes
+/// to rest around it, and the small displacement δ it settles to (mean over 1–2.5 s) reads
+/// the fluid force's imbalance: the scheme's own equilibrium lies δ (k + K)/K from the
+/// anchor, K = ρ g c (1 − c/W) with c the waterline chord and W = 1 m the box. Returns that
+/// equilibrium's offset from Archimedes' centre, in cells.
+fn held_disk_offset(cells: usize, s: f64, phase: f64) -> f64 {
+    let (k, r) = (1.0e4, 0.05);
+    let h = 1.0 / cells as f64;
+    let level = 0.5 + phase * h;
+    let text = |y: f64| {
+        scene(cells, level, 1000.0 * s, [0.5, y], 2.5, "")
+            .replace(
+                "[moving]",
+                &format!("[trapping]\nstiffness = {k}\ndamping_ratio = 1.0\nrest_length = 0.0"),
+            )
+            .replace(
+                "kind = \"moving\"",
+                &format!("kind = \"trapping\"\nanchor = [0.5, {y}]"),
+            )
+    };
+    let load = |y: f64| common::load_text(&text(y), &["fluid.liquid.viscosity=5.0"]);
+    let liquid = |y: f64| {
+        let sim = sieveflow::sim::Simulation::new(load(y).scene);
+        sim.fluid.as_ref().unwrap().liquid_volume()
+    };
+    let mut anchor = archimedes_centre(s, level);
+    for _ in 0..3 {
+        anchor = archimedes_centre(s, liquid(anchor));
+    }
+    let (sim, frames) = common::run(&load(anchor));
+    let liquid = frames[0].liquid_volume.unwrap();
+    let expected = archimedes_centre(s, liquid);
+    let waterline = liquid + s * std::f64::consts::PI * r * r;
+    // gas in the fluid part of the cut cells wholly below the waterline, at the end
+    let gas_below = {
+        let f = sim.fluid.as_ref().unwrap();
+        let g = *f.grid();
+        let (phi, alpha) = (f.liquid_fraction(), f.solid_fraction());
+        let mut gas = 0.0;
+        for j in 0..g.ny {
+            if (j as f64 + 1.0) * h > waterline + 1e-9 {
+                break;
+            }
+            for i in 0..g.nx {
+                let c = g.c(i, j);
+                if alpha[c] > 0.0 && alpha[c] < 1.0 {
+                    gas += (1.0 - alpha[c]) * (1.0 - phi[c]) * h * h;
+                }
+            }
+        }
+        gas
+    };
+    let held: Vec<f64> = frames
+        .iter()
+        .filter(|f| f.t >= 1.0)
+        .map(|f| f.particles[0].y)
+        .collect();
+    let mean = held.iter().sum::<f64>() / held.len() as f64;
+    // the waterline lies the submerged area over the box's width above the liquid's
+    let depth = waterline - expected;
+    let chord = 2.0 * (r * r - depth * depth).max(0.0).sqrt();
+    let stiffness = 1000.0 * 9.81 * chord * (1.0 - chord);
+    let equilibrium = anchor + (mean - anchor) * (k + stiffness) / stiffness;
+    let offset = (equilibrium - expected) / h;
+    eprintln!(
+        "held disk σ/ρ = {s}, {cells}², waterline {phase} cells above a grid line: moved {:+.4} cells, \
+         equilibrium {offset:+.3} cells from Archimedes'; gas in the cut cells below the waterline {gas_below:.2e} m² \
+         ({:+.3} cells of draft)",
+        (mean - anchor) / h,
+        gas_below / chord / h
+    );
+    offset
+}
+
+/// The held disks' waterline phases, in cells above a grid line.
+const WATERLINE_PHASES: [f64; 4] = [0.0, 0.25, 0.5, 0.75];
+
+#[test]
+fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies() {
+    // Measured (docs/validation.md), at the waterline phases 0, ¼, ½, ¾: σ/ρ = 0.25 +0.18,
+    // +0.09, +0.09, +0.12 cells; 0.5 −0.02, +0.06, +0.03, −0.06; 0.75 +0.01, +0.03, −0.05,
+    // −0.12. The bound is the issue's quarter cell.
+    let mut worst: f64 = 0.0;
+    for s in FLOATING_DENSITY_RATIOS {
+        for phase in WATERLINE_PHASES {
+            worst = worst.max(held_disk_offset(64, s, phase).abs());
+        }
+    }
+    assert!(
+        worst < 0.25,
+        "64²: a held disk's equilibrium {worst:.3} cells from Archimedes'"
+    );
+}
+
+#[test]
+#[ignore = "long (about 5 minutes): four 128² runs to 2.5 s"]
+fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies_at_128() {
+    // The deepest-floating disk, which misses the quarter cell when free at 128² (σ/ρ =
+    // 0.75, `light_disks_float_at_their_archimedes_draft_at_128`): measured +0.12, +0.05, −0.00, +0.05 cells at the four phases.
+    for phase in WATERLINE_PHASES {
+        let offset = held_disk_offset(128, 0.75, phase);
+        assert!(
+            offset.abs() < 0.25,
+            "128², waterline {phase} cells above a grid line: {offset:+.3} cells"
+        );
+    }
+}
+
 #[test]
 fn heavy_disk_settles_and_rests_on_the_floor() {
     let text = scene(64, 0.5, 2000.0, [0.5, 0.25], 1.5, "");
