@@ -154,7 +154,7 @@ fn archimedes_centre(s: f64, liquid: f64) -> f64 {
 }
 
 /// A floating disk of density ratio `s` on a `cells`² grid, `above` m over Archimedes'
-/// centre, in liquid to 0.5 m, to t = `end`. The disk cuts its submerged part out of the
+/// centre, in liquid to `level`, to t = `end`. The disk cuts its submerged part out of the
 /// liquid box (the boxes say where liquid is, the disks take their place), so the liquid,
 /// and with it the centre, depend on where the disk is put: three placements, each reading
 /// the scene's own liquid volume, bring it within about 10 µm of the centre (the liquid
@@ -163,15 +163,17 @@ fn floating_disk(
     cells: usize,
     s: f64,
     above: f64,
+    level: f64,
     end: f64,
     sets: &[&str],
 ) -> sieveflow::case::LoadedCase {
-    let load = |y: f64| common::load_text(&scene(cells, 0.5, 1000.0 * s, [0.5, y], end, ""), sets);
+    let load =
+        |y: f64| common::load_text(&scene(cells, level, 1000.0 * s, [0.5, y], end, ""), sets);
     let liquid = |y: f64| {
         let sim = sieveflow::sim::Simulation::new(load(y).scene);
         sim.fluid.as_ref().unwrap().liquid_volume()
     };
-    let mut centre = archimedes_centre(s, 0.5);
+    let mut centre = archimedes_centre(s, level);
     for _ in 0..3 {
         centre = archimedes_centre(s, liquid(centre + above));
     }
@@ -182,16 +184,19 @@ fn floating_disk(
 const FLOATING_DENSITY_RATIOS: [f64; 3] = [0.25, 0.5, 0.75];
 
 /// Floating disks (`FLOATING_DENSITY_RATIOS`) on a `cells`² grid, released
-/// `above` m over Archimedes' centre: a viscous liquid (5 Pa s) damps the release, and the
-/// gas currents beside the three-phase cells keep a heave going, so the equilibrium is the
-/// mean over 2–6 s. Returns, per density, the mean's offset from Archimedes' centre and the
-/// heave's standard deviation, in cells.
-fn floating_offsets(cells: usize, above: f64) -> Vec<(f64, f64)> {
+/// `above` m over Archimedes' centre, the liquid's surface `phase` cells above the grid line
+/// at 0.5 m: a viscous liquid (5 Pa s) damps the release, and the gas currents beside the
+/// three-phase cells keep a heave going, so the equilibrium is the mean over 2–6 s. Returns,
+/// per density, the mean's offset from Archimedes' centre and the heave's standard
+/// deviation, in cells.
+fn floating_offsets(cells: usize, above: f64, phase: f64) -> Vec<(f64, f64)> {
     let h = 1.0 / cells as f64;
+    let level = 0.5 + phase * h;
     FLOATING_DENSITY_RATIOS
         .iter()
         .map(|&s| {
-            let loaded = floating_disk(cells, s, above, 6.0, &["fluid.liquid.viscosity=5.0"]);
+            let loaded =
+                floating_disk(cells, s, above, level, 6.0, &["fluid.liquid.viscosity=5.0"]);
             let (_sim, frames) = common::run(&loaded);
             // the liquid volume stays within 1e-10 (the tests below)
             let liquid = frames[0].liquid_volume.unwrap();
@@ -237,20 +242,31 @@ fn light_disks_float_at_their_archimedes_draft() {
     // At the draft: measured +0.06, +0.09, +0.17 cells, standard deviations 0.07, 0.10,
     // 0.15 cells. Released 1 cm (0.64 cells) above: +0.06, +0.08, +0.14 cells, standard
     // deviations 0.11, 0.03, 0.02 (docs/validation.md).
-    let at = floating_offsets(64, 0.0);
+    let at = floating_offsets(64, 0.0, 0.0);
     assert_floating(&at, 0.25, 0.3, "released at the draft");
-    let dropped = floating_offsets(64, 0.01);
+    let dropped = floating_offsets(64, 0.01, 0.0);
     assert_floating(&dropped, 0.25, 0.3, "released 1 cm above");
 }
 
 #[test]
-#[ignore = "long (about 8 minutes): three 128² runs to 6 s"]
+#[ignore = "long (about 14 minutes): six 128² runs to 6 s"]
 fn light_disks_float_at_their_archimedes_draft_at_128() {
-    // Measured at the draft +0.21, +0.18, +0.43 cells, standard deviations 0.18, 0.21, 0.21
-    // cells: the quarter cell is not met for σ/ρ = 0.75 at 128² (docs/validation.md). The
-    // bounds are the measured values with margin.
-    let at = floating_offsets(128, 0.0);
-    assert_floating(&at, 0.55, 0.35, "released at the draft");
+    // With the waterline on a grid line, as at 64²: measured +0.21, +0.18, +0.43 cells,
+    // standard deviations 0.18, 0.21, 0.21 cells. The quarter cell is not met for σ/ρ = 0.75
+    // (docs/validation.md: gas the heave brings into the cut cells below the waterline);
+    // the bounds are the measured values with margin.
+    let on_grid_line = floating_offsets(128, 0.0, 0.0);
+    assert_floating(&on_grid_line, 0.55, 0.35, "waterline on a grid line");
+    // The waterline a quarter cell above it: +0.10, +0.09, +0.08 cells, standard deviations
+    // 0.06, 0.02, 0.09 (half a cell above: +0.10, +0.17, +0.09; three quarters: +0.10,
+    // +0.14, +0.18). The quarter cell.
+    let off_grid_line = floating_offsets(128, 0.0, 0.25);
+    assert_floating(
+        &off_grid_line,
+        0.25,
+        0.3,
+        "waterline ¼ cell above a grid line",
+    );
 }
 
 /// A disk of density ratio `s` held at Archimedes' centre by a stiff spring (k = 10⁴ N/m
