@@ -180,6 +180,17 @@ fn floating_disk(
     load(centre + above)
 }
 
+/// The disk's heights in the frames from `t0` on, and their mean.
+fn heights_from(frames: &[sieveflow::summary::Frame], t0: f64) -> (Vec<f64>, f64) {
+    let heights: Vec<f64> = frames
+        .iter()
+        .filter(|f| f.t >= t0)
+        .map(|f| f.particles[0].y)
+        .collect();
+    let mean = heights.iter().sum::<f64>() / heights.len() as f64;
+    (heights, mean)
+}
+
 /// The floating disks' density ratios σ/ρ (references §3).
 const FLOATING_DENSITY_RATIOS: [f64; 3] = [0.25, 0.5, 0.75];
 
@@ -201,12 +212,7 @@ fn floating_offsets(cells: usize, above: f64, phase: f64) -> Vec<(f64, f64)> {
             // the liquid volume stays within 1e-10 (the tests below)
             let liquid = frames[0].liquid_volume.unwrap();
             let expected = archimedes_centre(s, liquid);
-            let late: Vec<f64> = frames
-                .iter()
-                .filter(|f| f.t >= 2.0)
-                .map(|f| f.particles[0].y)
-                .collect();
-            let mean = late.iter().sum::<f64>() / late.len() as f64;
+            let (late, mean) = heights_from(&frames, 2.0);
             let swing = late.iter().fold(0.0f64, |m, y| m.max((y - mean).abs()));
             let spread =
                 (late.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / late.len() as f64).sqrt();
@@ -304,6 +310,7 @@ fn held_disk_offset(cells: usize, s: f64, phase: f64) -> f64 {
     let (sim, frames) = common::run(&load(anchor));
     let liquid = frames[0].liquid_volume.unwrap();
     let expected = archimedes_centre(s, liquid);
+    // the waterline: the liquid and the disk's submerged part over the box's 1 m width
     let waterline = liquid + s * std::f64::consts::PI * r * r;
     // gas in the fluid part of the cut cells wholly below the waterline, at the end
     let gas_below = {
@@ -324,14 +331,8 @@ fn held_disk_offset(cells: usize, s: f64, phase: f64) -> f64 {
         }
         gas
     };
-    let held: Vec<f64> = frames
-        .iter()
-        .filter(|f| f.t >= 1.0)
-        .map(|f| f.particles[0].y)
-        .collect();
-    let mean = held.iter().sum::<f64>() / held.len() as f64;
-    // the waterline lies the submerged area over the box's width above the liquid's
-    let depth = waterline - expected;
+    let (_, mean) = heights_from(&frames, 1.0);
+    let depth = waterline - expected; // of the centre below the waterline
     let chord = 2.0 * (r * r - depth * depth).max(0.0).sqrt();
     let stiffness = 1000.0 * 9.81 * chord * (1.0 - chord);
     let equilibrium = anchor + (mean - anchor) * (k + stiffness) / stiffness;
@@ -367,10 +368,11 @@ fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies() {
 }
 
 #[test]
-#[ignore = "long (about 5 minutes): four 128² runs to 2.5 s"]
+#[ignore = "long (about 6 minutes): four 128² runs to 2.5 s"]
 fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies_at_128() {
-    // The deepest-floating disk, which misses the quarter cell when free at 128² (σ/ρ =
-    // 0.75, `light_disks_float_at_their_archimedes_draft_at_128`): measured +0.12, +0.05, −0.00, +0.05 cells at the four phases.
+    // The deepest-floating disk, which misses the quarter cell when free at 128² with the
+    // waterline on a grid line (σ/ρ = 0.75, `light_disks_float_at_their_archimedes_draft_at_128`):
+    // measured +0.12, +0.05, −0.00, +0.05 cells at the four phases.
     for phase in WATERLINE_PHASES {
         let offset = held_disk_offset(128, 0.75, phase);
         assert!(
