@@ -169,6 +169,17 @@ fn floating_disk(
 ) -> sieveflow::case::LoadedCase {
     let load =
         |y: f64| common::load_text(&scene(cells, level, 1000.0 * s, [0.5, y], end, ""), sets);
+    load(archimedes_placement(s, level, above, &load) + above)
+}
+
+/// Archimedes' centre of a disk of density ratio `s` placed `above` m over it in liquid to
+/// `level`, from the liquid volume of the scene `load` builds at each trial height.
+fn archimedes_placement(
+    s: f64,
+    level: f64,
+    above: f64,
+    load: &dyn Fn(f64) -> sieveflow::case::LoadedCase,
+) -> f64 {
     let liquid = |y: f64| {
         let sim = sieveflow::sim::Simulation::new(load(y).scene);
         sim.fluid.as_ref().unwrap().liquid_volume()
@@ -177,7 +188,7 @@ fn floating_disk(
     for _ in 0..3 {
         centre = archimedes_centre(s, liquid(centre + above));
     }
-    load(centre + above)
+    centre
 }
 
 /// The disk's heights in the frames from `t0` on, and their mean.
@@ -299,14 +310,7 @@ fn held_disk_offset(cells: usize, s: f64, phase: f64) -> f64 {
             )
     };
     let load = |y: f64| common::load_text(&text(y), &["fluid.liquid.viscosity=5.0"]);
-    let liquid = |y: f64| {
-        let sim = sieveflow::sim::Simulation::new(load(y).scene);
-        sim.fluid.as_ref().unwrap().liquid_volume()
-    };
-    let mut anchor = archimedes_centre(s, level);
-    for _ in 0..3 {
-        anchor = archimedes_centre(s, liquid(anchor));
-    }
+    let anchor = archimedes_placement(s, level, 0.0, &load);
     let (sim, frames) = common::run(&load(anchor));
     let liquid = frames[0].liquid_volume.unwrap();
     let expected = archimedes_centre(s, liquid);
