@@ -158,14 +158,17 @@ impl Coupling {
         for &(f, _) in &fp.u_faces {
             solids.u_face[f] = 0.0;
             solids.u_mass[f] = 0.0;
+            solids.u_flux[f] = 0.0;
         }
         for &(f, _) in &fp.v_faces {
             solids.v_face[f] = 0.0;
             solids.v_mass[f] = 0.0;
+            solids.v_flux[f] = 0.0;
         }
     }
 
-    /// α of every cell and face from the disks' current positions (docs/method.md, step 1–2).
+    /// α of every cell and face from the disks' current positions (docs/method.md, step 1–2),
+    /// and the disks' own volume flux through each face, Σ α_f u_rigid, from their velocities.
     pub fn rasterize(&mut self, bodies: &Bodies, fluid: &mut Fluid) {
         let g = *fluid.grid();
         let (nx, ny, h) = (g.nx, g.ny, g.h);
@@ -182,10 +185,12 @@ impl Coupling {
                 for &(f, _) in &fp.u_faces {
                     solids.u_face[f] = 0.0;
                     solids.u_mass[f] = 0.0;
+                    solids.u_flux[f] = 0.0;
                 }
                 for &(f, _) in &fp.v_faces {
                     solids.v_face[f] = 0.0;
                     solids.v_mass[f] = 0.0;
+                    solids.v_flux[f] = 0.0;
                 }
             }
         }
@@ -252,15 +257,19 @@ impl Coupling {
             }
             for &(f, a) in &fp.u_faces {
                 let (i, j) = (f % (nx + 1), f / (nx + 1));
+                let y = (j as f64 + 0.5) * h;
                 solids.u_face[f] = (solids.u_face[f] + a).min(1.0);
                 solids.u_mass[f] += a * sigma;
-                solids.u_normal[f] = normal_share(i as f64 * h - s.x, (j as f64 + 0.5) * h - s.y);
+                solids.u_normal[f] = normal_share(i as f64 * h - s.x, y - s.y);
+                solids.u_flux[f] += a * (s.vx - s.omega * (y - s.y));
             }
             for &(f, a) in &fp.v_faces {
                 let (i, j) = (f % nx, f / nx);
+                let x = (i as f64 + 0.5) * h;
                 solids.v_face[f] = (solids.v_face[f] + a).min(1.0);
                 solids.v_mass[f] += a * sigma;
-                solids.v_normal[f] = normal_share(j as f64 * h - s.y, (i as f64 + 0.5) * h - s.x);
+                solids.v_normal[f] = normal_share(j as f64 * h - s.y, x - s.x);
+                solids.v_flux[f] += a * (s.vy + s.omega * (x - s.x));
             }
         }
     }

@@ -256,9 +256,9 @@ fn assert_floating(runs: &[(f64, f64)], offset: f64, heave: f64, what: &str) {
 
 #[test]
 fn light_disks_float_at_their_archimedes_draft() {
-    // At the draft: measured +0.06, +0.09, +0.17 cells, standard deviations 0.07, 0.10,
-    // 0.15 cells. Released 1 cm (0.64 cells) above: +0.06, +0.08, +0.14 cells, standard
-    // deviations 0.11, 0.03, 0.02 (docs/validation.md).
+    // At the draft: measured +0.12, +0.02, +0.04 cells, standard deviations 0.09, 0.01,
+    // 0.09 cells. Released 1 cm (0.64 cells) above: +0.06, +0.01, +0.03 cells, standard
+    // deviations 0.10, 0.02, 0.19 (docs/validation.md).
     let at = floating_offsets(64, 0.0, 0.0);
     assert_floating(&at, 0.25, 0.3, "released at the draft");
     let dropped = floating_offsets(64, 0.01, 0.0);
@@ -268,15 +268,13 @@ fn light_disks_float_at_their_archimedes_draft() {
 #[test]
 #[ignore = "long (about 14 minutes): six 128² runs to 6 s"]
 fn light_disks_float_at_their_archimedes_draft_at_128() {
-    // With the waterline on a grid line, as at 64²: measured +0.21, +0.18, +0.43 cells,
-    // standard deviations 0.18, 0.21, 0.21 cells. The quarter cell is not met for σ/ρ = 0.75
-    // (docs/validation.md: gas the heave brings into the cut cells below the waterline);
-    // the bounds are the measured values with margin.
+    // With the waterline on a grid line, as at 64²: measured +0.06, +0.05, +0.12 cells,
+    // standard deviations 0.08, 0.03, 0.07 cells (docs/validation.md). The quarter
+    // cell.
     let on_grid_line = floating_offsets(128, 0.0, 0.0);
-    assert_floating(&on_grid_line, 0.55, 0.35, "waterline on a grid line");
-    // The waterline a quarter cell above it: +0.10, +0.09, +0.08 cells, standard deviations
-    // 0.06, 0.02, 0.09 (half a cell above: +0.10, +0.17, +0.09; three quarters: +0.10,
-    // +0.14, +0.18). The quarter cell.
+    assert_floating(&on_grid_line, 0.25, 0.3, "waterline on a grid line");
+    // The waterline a quarter cell above it: +0.07, +0.08, +0.06 cells, standard deviations
+    // 0.07, 0.02, 0.04.
     let off_grid_line = floating_offsets(128, 0.0, 0.25);
     assert_floating(
         &off_grid_line,
@@ -356,9 +354,9 @@ const WATERLINE_PHASES: [f64; 4] = [0.0, 0.25, 0.5, 0.75];
 
 #[test]
 fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies() {
-    // Measured (docs/validation.md), at the waterline phases 0, ¼, ½, ¾: σ/ρ = 0.25 +0.18,
-    // +0.09, +0.09, +0.12 cells; 0.5 −0.02, +0.06, +0.03, −0.06; 0.75 +0.01, +0.03, −0.05,
-    // −0.12. The bound is the quarter cell.
+    // Measured (docs/validation.md), at the waterline phases 0, ¼, ½, ¾: σ/ρ = 0.25 −0.05,
+    // +0.09, +0.10, +0.11 cells; 0.5 +0.01, +0.06, +0.02, −0.04; 0.75 −0.02, −0.00, −0.06,
+    // −0.15. The bound is the quarter cell.
     let mut worst: f64 = 0.0;
     for s in FLOATING_DENSITY_RATIOS {
         for phase in WATERLINE_PHASES {
@@ -372,12 +370,14 @@ fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies() {
 }
 
 #[test]
-#[ignore = "long (about 6 minutes): four 128² runs to 2.5 s"]
+#[ignore = "long (about 5 minutes): three 128² runs to 2.5 s"]
 fn held_disks_feel_archimedes_buoyancy_wherever_the_waterline_lies_at_128() {
-    // The deepest-floating disk, which misses the quarter cell when free at 128² with the
-    // waterline on a grid line (σ/ρ = 0.75, `light_disks_float_at_their_archimedes_draft_at_128`):
-    // measured +0.12, +0.05, −0.00, +0.05 cells at the four phases.
-    for phase in WATERLINE_PHASES {
+    // The deepest-floating disk (σ/ρ = 0.75), with the waterline ¼, ½, ¾ of a cell above a
+    // grid line: measured +0.04, +0.02, +0.05 cells. On the grid line the held reading does
+    // not settle at 128² (−0.39 cells over 1–2.5 s, +0.50 over 2–6 s: a mean displacement of
+    // ±0.03 cells read 14-fold), so it is not asserted there; the free disk is
+    // (`light_disks_float_at_their_archimedes_draft_at_128`: +0.12 cells).
+    for &phase in &WATERLINE_PHASES[1..] {
         let offset = held_disk_offset(128, 0.75, phase);
         assert!(
             offset.abs() < 0.25,

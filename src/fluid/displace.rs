@@ -33,6 +33,30 @@ fn excess(liquid: f64, open: f64) -> f64 {
     }
 }
 
+/// The liquid share of the fluid in the face neighbours of cell `c`, Σ ψ / Σ (1 − α)* over
+/// those with a fluid part (gas if none has one). `follow` may have moved some of them to
+/// their new fluid part already: either way ψ / `open` is their composition.
+fn beside_composition(g: &Grid, c: usize, liquid: &[f64], open: &[f64]) -> f64 {
+    let (i, j) = (c % g.nx, c / g.nx);
+    let (mut held, mut room) = (0.0, 0.0);
+    for (inside, nb) in [
+        (i > 0, c.wrapping_sub(1)),
+        (i + 1 < g.nx, c + 1),
+        (j > 0, c.wrapping_sub(g.nx)),
+        (j + 1 < g.ny, c + g.nx),
+    ] {
+        if inside && open[nb] > 0.0 {
+            held += liquid[nb].max(0.0);
+            room += open[nb];
+        }
+    }
+    if room > 0.0 {
+        (held / room).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
 /// The work lists of `settle`, kept between steps (no allocation once warm).
 #[derive(Clone, Default, Serialize, Deserialize)]
 pub struct Displacement {
@@ -118,7 +142,8 @@ impl Displacement {
     /// in liquid (or gas) this only moves the volume the rasterization and the sweeps
     /// disagree on between fluid parts of the same fluid, conserving ψ; where a rim crosses
     /// the free surface, the liquid it creates or removes is given back to (taken from) the
-    /// rim's mixed cells, in proportion to φ (1 − φ)(1 − α). `open` is reset to 1 − α.
+    /// rim's mixed cells, in proportion to φ (1 − φ)(1 − α). A cell the disks covered whole
+    /// and now leave gets the composition of the fluid beside it. `open` is reset to 1 − α.
     pub fn follow(&mut self, g: &Grid, liquid: &mut [f64], solid: &[f64], open: &mut [f64]) {
         self.region.clear();
         let mut created = 0.0;
@@ -132,6 +157,12 @@ impl Displacement {
             if carried > 0.0 {
                 let f = (liquid[c] / carried).clamp(0.0, 1.0);
                 let l = f * (1.0 - a);
+                created += l - liquid[c];
+                liquid[c] = l;
+            } else if a < 1.0 {
+                // a covered cell the disk leaves: the fluid beside it fills its new fluid
+                // part (the liquid it takes comes back from the rim's interface, below)
+                let l = beside_composition(g, c, liquid, open) * (1.0 - a);
                 created += l - liquid[c];
                 liquid[c] = l;
             } // a cell covered all along keeps its ψ (≈ 0): `settle` moves any of it out

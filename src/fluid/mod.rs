@@ -35,6 +35,10 @@ pub struct SolidsMut<'a> {
     /// The share n² of each face's direction along the boundary's normal there.
     pub u_normal: &'a mut [f64],
     pub v_normal: &'a mut [f64],
+    /// The solids' own volume flux per unit face area, Σ α_f,k u_k [m/s] (u_k the rigid
+    /// velocity of disk k at the face).
+    pub u_flux: &'a mut [f64],
+    pub v_flux: &'a mut [f64],
     /// The cells covered now and before (`Fluid::covered`, `Fluid::vacated`).
     pub covered: &'a mut Vec<usize>,
     pub vacated: &'a mut Vec<usize>,
@@ -67,6 +71,10 @@ pub struct Fluid {
     /// The share n² of each face's direction along the solid boundary's normal there.
     solid_u_normal: Vec<f64>,
     solid_v_normal: Vec<f64>,
+    /// The solids' own volume flux through every u- and v-face per unit area, Σ α_f u_rigid
+    /// [m/s]: the face's fluid part carries the rest of its flux (vof.rs).
+    solid_u_flux: Vec<f64>,
+    solid_v_flux: Vec<f64>,
     /// Liquid volume fraction of each whole cell, ψ = φ (1 − α): what the VOF conserves
     /// where solids cut the grid (displace.rs).
     liquid: Vec<f64>,
@@ -141,6 +149,8 @@ impl Fluid {
             solid_v_mass: Vec::new(),
             solid_u_normal: Vec::new(),
             solid_v_normal: Vec::new(),
+            solid_u_flux: Vec::new(),
+            solid_v_flux: Vec::new(),
             liquid: Vec::new(),
             carried_open: Vec::new(),
             transported: false,
@@ -266,6 +276,8 @@ impl Fluid {
             self.solid_v_mass = vec![0.0; g.v_faces()];
             self.solid_u_normal = vec![0.0; g.u_faces()];
             self.solid_v_normal = vec![0.0; g.v_faces()];
+            self.solid_u_flux = vec![0.0; g.u_faces()];
+            self.solid_v_flux = vec![0.0; g.v_faces()];
             self.liquid = self.phi.clone(); // no solid yet: ψ = φ
             self.carried_open = vec![1.0; g.cells()];
             self.displacement = displace::Displacement::new(&g);
@@ -279,6 +291,8 @@ impl Fluid {
             v_mass: &mut self.solid_v_mass,
             u_normal: &mut self.solid_u_normal,
             v_normal: &mut self.solid_v_normal,
+            u_flux: &mut self.solid_u_flux,
+            v_flux: &mut self.solid_v_flux,
             covered: &mut self.covered,
             vacated: &mut self.vacated,
         }
@@ -409,6 +423,8 @@ impl Fluid {
             cell: &self.solid,
             u_face: &self.solid_u,
             v_face: &self.solid_v,
+            u_flux: &self.solid_u_flux,
+            v_flux: &self.solid_v_flux,
             liquid: &mut self.liquid,
             open: &mut self.carried_open,
         });

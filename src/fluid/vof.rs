@@ -164,9 +164,16 @@ impl Vof {
     /// widths); `along_x` selects the sweep direction.
     #[inline]
     fn face_flux(&self, phi: &[f64], donor: usize, sigma: f64, along_x: bool) -> f64 {
+        sigma * self.slab_liquid(phi, donor, sigma, along_x)
+    }
+
+    /// The liquid share of the slab of `donor` next to the face a flux of σ cell widths
+    /// crosses (|σ| ≤ 1; its upper side for σ > 0, its lower side for σ < 0).
+    #[inline]
+    fn slab_liquid(&self, phi: &[f64], donor: usize, sigma: f64, along_x: bool) -> f64 {
         let f = phi[donor];
         if f <= UNIFORM || f >= 1.0 - UNIFORM {
-            return sigma * f;
+            return f;
         }
         let (mut a, mut b) = (self.normal_x[donor], self.normal_y[donor]);
         if !along_x {
@@ -174,12 +181,15 @@ impl Vof {
         }
         let alpha = self.alpha[donor];
         let s = sigma.abs();
+        if s == 0.0 {
+            return 0.0;
+        }
         if sigma > 0.0 {
             // slab [1 − σ, 1] along the sweep: n·x ≤ α with x = 1 − σ + σ x'
-            sigma * unit_area(a * s, b, alpha - a * (1.0 - s))
+            unit_area(a * s, b, alpha - a * (1.0 - s))
         } else {
             // slab [0, |σ|]
-            sigma * unit_area(a * s, b, alpha)
+            unit_area(a * s, b, alpha)
         }
     }
 
@@ -246,10 +256,15 @@ impl Vof {
         if let Some(b) = boundary {
             self.boundary_fluxes(g, phi, vel, k, b, along_x);
         }
-        // With solids, only a face's fluid part 1 − α_f carries liquid.
-        let face_solid = solids
-            .as_ref()
-            .map(|s| if along_x { s.u_face } else { s.v_face });
+        // With solids, a face's fluid part 1 − α_f carries the face's flux less the solids'
+        // own (`fluid_flux`), and only it carries liquid.
+        let face_solids = solids.as_ref().map(|s| {
+            if along_x {
+                (s.u_face, s.u_flux, s.cell)
+            } else {
+                (s.v_face, s.v_flux, s.cell)
+            }
+        });
         // the faces' fluxes from φ, then φ from the fluxes: two row-parallel passes
         let mut flux = std::mem::take(if along_x {
             &mut self.flux_x
@@ -266,32 +281,32 @@ impl Vof {
                 move |rows, mut flux| {
                     // locals, not loads through the closure (stores via a Band may alias those)
                     let (g, phi, vel) = (*g, phi, vel);
-                    let open = |f: usize, flux: f64| match face_solid {
-                        Some(a) => (1.0 - a[f]) * flux,
-                        None => flux,
+                    // the liquid through face f between cells `below` and `above`
+                    let liquid = |f: usize, below: usize, above: usize| {
+                        let Some((solid, solid_flux, cell)) = face_solids else {
+                            let sigma = vel[f] * k;
+                            let donor = if sigma > 0.0 { below } else { above };
+                            return this.face_flux(phi, donor, sigma, along_x);
+                        };
+                        let beside_covered = cell[below] >= 1.0 || cell[above] >= 1.0;
+                        let sigma = fluid_flux(vel[f], solid[f], solid_flux[f], beside_covered, k);
+                        if sigma == 0.0 {
+                            return 0.0;
+                        }
+                        let donor = if sigma > 0.0 { below } else { above };
+                        // the slab the fluid itself crosses: its volume over the face's fluid
+                        // part 1 − α_f (> 0 where it carries any)
+                        let slab = (sigma / (1.0 - solid[f])).clamp(-1.0, 1.0);
+                        sigma * this.slab_liquid(phi, donor, slab, along_x)
                     };
                     for j in rows {
                         if along_x {
                             for i in 1..nx {
-                                let f = g.u(i, j);
-                                let sigma = vel[f] * k;
-                                let donor = if sigma > 0.0 {
-                                    g.c(i - 1, j)
-                                } else {
-                                    g.c(i, j)
-                                };
-                                flux[f] = open(f, this.face_flux(phi, donor, sigma, true));
+                                flux[g.u(i, j)] = liquid(g.u(i, j), g.c(i - 1, j), g.c(i, j));
                             }
                         } else if j > 0 {
                             for i in 0..nx {
-                                let f = g.v(i, j);
-                                let sigma = vel[f] * k;
-                                let donor = if sigma > 0.0 {
-                                    g.c(i, j - 1)
-                                } else {
-                                    g.c(i, j)
-                                };
-                                flux[f] = open(f, this.face_flux(phi, donor, sigma, false));
+                                flux[g.v(i, j)] = liquid(g.v(i, j), g.c(i, j - 1), g.c(i, j));
                             }
                         }
                     }
@@ -315,7 +330,11 @@ impl Vof {
                 });
             }
             Some(s) => {
-                let face_solid = if along_x { s.u_face } else { s.v_face };
+                let (face_solid, solid_flux) = if along_x {
+                    (s.u_face, s.u_flux)
+                } else {
+                    (s.v_face, s.v_flux)
+                };
                 if self.outflow_scale.len() != phi.len() {
                     // (after a checkpoint's restore)
                     self.outflow_scale.resize(phi.len(), 1.0);
@@ -340,8 +359,8 @@ impl Vof {
                                 let (m, p) = sweep_faces(&g, along_x, i, j);
                                 let c = g.c(i, j);
                                 let (a, am, ap) = (cell[c], face_solid[m], face_solid[p]);
-                                // A covered cell takes only what crosses its open faces: its
-                                // dilatation terms add up to c Δt ∇·u = 0 over the two sweeps.
+                                // A covered cell takes nothing: no fluid crosses its faces
+                                // (`fluid_flux`), and its dilatation terms add up to 0 anyway.
                                 let dilatation = if a < 1.0 { vel[p] - vel[m] } else { 0.0 } * k;
                                 liquid[c] += -(fl[p] - fl[m]) + compress[c] * dilatation;
                                 if a == 0.0 && am == 0.0 && ap == 0.0 {
@@ -350,8 +369,20 @@ impl Vof {
                                 }
                                 // The fluid part as the same sweep carries it (what ψ of a full
                                 // cell becomes): φ = ψ / that is the next sweep's donor fraction.
-                                open[c] +=
-                                    -((1.0 - ap) * vel[p] - (1.0 - am) * vel[m]) * k + dilatation;
+                                // (a boundary face has no cell beyond: its flux is the side's)
+                                let through = |f: usize, beyond: Option<usize>| {
+                                    let beside_covered =
+                                        beyond.is_some_and(|b| a >= 1.0 || cell[b] >= 1.0);
+                                    fluid_flux(
+                                        vel[f],
+                                        face_solid[f],
+                                        solid_flux[f],
+                                        beside_covered,
+                                        k,
+                                    )
+                                };
+                                let (below, above) = sweep_neighbours(&g, along_x, i, j);
+                                open[c] += -(through(p, above) - through(m, below)) + dilatation;
                                 if open[c] > 0.0 {
                                     phi[c] = (liquid[c] / open[c]).clamp(0.0, 1.0);
                                 }
@@ -408,6 +439,39 @@ impl Vof {
     }
 }
 
+/// The fluid part's volume flux through a face in a step, in cell areas: the face's flux
+/// u Δt / h less the solids' own, α_f u_solid Δt / h. With ∇·u = 0 for the mixture and
+/// ∂α/∂t + ∇·(α u_solid) = 0 for the solids, this keeps the fluid part 1 − α in step with
+/// the solids' motion; (1 − α_f) u would move the solid part with the fluid wherever the
+/// two velocities differ (the cut faces, after the projection). No fluid crosses a face
+/// the solids cover whole, nor one beside a covered cell: that face's fluid part lies in
+/// the open cell, so an exchange through it is that cell's fluid moving within itself
+/// (carried, it pumped gas out of the covered cell, which holds no liquid, into the cut
+/// cells beside it).
+#[inline]
+fn fluid_flux(velocity: f64, solid: f64, solid_flux: f64, beside_covered: bool, k: f64) -> f64 {
+    if solid >= 1.0 || beside_covered {
+        0.0
+    } else {
+        (velocity - solid_flux) * k
+    }
+}
+
+/// The cells before and after (i, j) along a sweep, where the grid has them.
+#[inline]
+fn sweep_neighbours(g: &Grid, along_x: bool, i: usize, j: usize) -> (Option<usize>, Option<usize>) {
+    if along_x {
+        (
+            (i > 0).then(|| g.c(i - 1, j)),
+            (i + 1 < g.nx).then(|| g.c(i + 1, j)),
+        )
+    } else {
+        (
+            (j > 0).then(|| g.c(i, j - 1)),
+            (j + 1 < g.ny).then(|| g.c(i, j + 1)),
+        )
+    }
+}
 /// The faces a sweep along x (or y) crosses at cell (i, j): (low side, high side).
 #[inline]
 fn sweep_faces(g: &Grid, along_x: bool, i: usize, j: usize) -> (usize, usize) {
@@ -518,6 +582,9 @@ pub struct Solids<'a> {
     pub cell: &'a [f64],
     pub u_face: &'a [f64],
     pub v_face: &'a [f64],
+    /// The solids' own volume flux per unit area of every u- and v-face, Σ α_f u_solid.
+    pub u_flux: &'a [f64],
+    pub v_flux: &'a [f64],
     pub liquid: &'a mut [f64],
     pub open: &'a mut [f64],
 }
