@@ -472,6 +472,7 @@ fn sweep_neighbours(g: &Grid, along_x: bool, i: usize, j: usize) -> (Option<usiz
         )
     }
 }
+
 /// The faces a sweep along x (or y) crosses at cell (i, j): (low side, high side).
 #[inline]
 fn sweep_faces(g: &Grid, along_x: bool, i: usize, j: usize) -> (usize, usize) {
@@ -576,8 +577,9 @@ fn limit_outflow(
 }
 
 /// The solids as the sweeps see them: the solid fraction α of every cell and of every
-/// u- and v-face control volume; the cells' liquid ψ = φ (1 − α) they carry, and their
-/// fluid part 1 − α, which they carry along too (displace.rs).
+/// u- and v-face control volume, and the solids' own flux through each face; the cells'
+/// liquid ψ = φ (1 − α) they carry, and their fluid part 1 − α, which they carry along too
+/// (displace.rs).
 pub struct Solids<'a> {
     pub cell: &'a [f64],
     pub u_face: &'a [f64],
