@@ -37,15 +37,9 @@ fn excess(liquid: f64, open: f64) -> f64 {
 /// those with a fluid part (gas if none has one). `follow` may have moved some of them to
 /// their new fluid part already: either way ψ / `open` is their composition.
 fn beside_composition(g: &Grid, c: usize, liquid: &[f64], open: &[f64]) -> f64 {
-    let (i, j) = (c % g.nx, c / g.nx);
     let (mut held, mut room) = (0.0, 0.0);
-    for (inside, nb) in [
-        (i > 0, c.wrapping_sub(1)),
-        (i + 1 < g.nx, c + 1),
-        (j > 0, c.wrapping_sub(g.nx)),
-        (j + 1 < g.ny, c + g.nx),
-    ] {
-        if inside && open[nb] > 0.0 {
+    for nb in face_neighbours(g, c) {
+        if open[nb] > 0.0 {
             held += liquid[nb].max(0.0);
             room += open[nb];
         }
@@ -55,6 +49,19 @@ fn beside_composition(g: &Grid, c: usize, liquid: &[f64], open: &[f64]) -> f64 {
     } else {
         0.0
     }
+}
+
+/// The cells that share a face with cell `c`.
+fn face_neighbours(g: &Grid, c: usize) -> impl Iterator<Item = usize> {
+    let (i, j) = (c % g.nx, c / g.nx);
+    [
+        (i > 0, c.wrapping_sub(1)),
+        (i + 1 < g.nx, c + 1),
+        (j > 0, c.wrapping_sub(g.nx)),
+        (j + 1 < g.ny, c + g.nx),
+    ]
+    .into_iter()
+    .filter_map(|(inside, nb)| inside.then_some(nb))
 }
 
 /// The work lists of `settle`, kept between steps (no allocation once warm).
@@ -220,14 +227,8 @@ impl Displacement {
         while rest > SLACK && !self.ring.is_empty() {
             self.next_ring.clear();
             for &c in &self.ring {
-                let (i, j) = (c % g.nx, c / g.nx);
-                for (inside, nb) in [
-                    (i > 0, c.wrapping_sub(1)),
-                    (i + 1 < g.nx, c + 1),
-                    (j > 0, c.wrapping_sub(g.nx)),
-                    (j + 1 < g.ny, c + g.nx),
-                ] {
-                    if inside && self.visited[nb] != search {
+                for nb in face_neighbours(g, c) {
+                    if self.visited[nb] != search {
                         self.visited[nb] = search;
                         self.next_ring.push(nb);
                     }
