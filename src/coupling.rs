@@ -372,8 +372,21 @@ impl Coupling {
         let (nx, h) = (g.nx, g.h);
         let area = g.cell_area();
         let per_time = area / dt;
-        let rim_on = self.rim_momentum;
-        let (u, v, rho, solid) = fluid.u_faces_and_fluid_density();
+        let faces = fluid.blend_faces();
+        let (u, v, rho, solid) = (faces.u, faces.v, faces.rho, faces.solid);
+        // Where the solids slip, the fluid part keeps its velocity and the blend takes
+        // nothing from it; only the no-slip blend has a rim momentum.
+        let rim_on = self.rim_momentum && faces.fluid_parts.is_none();
+        if let Some((fluid_u, fluid_v)) = faces.fluid_parts {
+            for fp in &self.footprints {
+                for &(f, _) in &fp.u_faces {
+                    fluid_u[f] = u[f];
+                }
+                for &(f, _) in &fp.v_faces {
+                    fluid_v[f] = v[f];
+                }
+            }
+        }
         let fluid_density =
             |c0: usize, c1: usize| face_fluid_density([rho[c0], rho[c1]], [solid[c0], solid[c1]]);
         for (k, fp) in self.footprints.iter_mut().enumerate() {

@@ -288,6 +288,9 @@ pub struct FluidParams {
     /// Square cells over `Scene::size`.
     pub cells: [usize; 2],
     pub walls: Walls,
+    /// The velocity condition on the particles' surfaces: no-slip (the paper's blend), or,
+    /// in an inviscid fluid, free-slip (docs/method.md, "Free-slip particles").
+    pub particle_surfaces: Walls,
     /// Advective CFL number in (0, ½].
     pub cfl: f64,
     pub liquid: Phase,

@@ -496,6 +496,32 @@ fn negative_damping_is_rejected() {
 }
 
 #[test]
+fn free_slip_particles_in_a_viscous_fluid_are_rejected() {
+    let fluid = |liquid: &str| {
+        format!(
+            "{BASE}\n[fluid]\ncells = [8, 8]\nparticle_surfaces = \"free-slip\"\nliquid = {{ {liquid} }}\ngas = {{ density = 1.0 }}\n"
+        )
+    };
+    rejects(
+        "free_slip_viscous",
+        Some(&fluid("density = 1000.0, viscosity = 1.0e-3")),
+        &[],
+        &[
+            "fluid.particle_surfaces",
+            "inviscid",
+            "got 0.001 and 0 Pa s",
+            "\"no-slip\"",
+        ],
+    );
+    rejects(
+        "surfaces_unknown",
+        Some(&fluid("density = 1000.0").replace("\"free-slip\"", "\"slippery\"")),
+        &[],
+        &["particle_surfaces", "free-slip", "no-slip"],
+    );
+}
+
+#[test]
 fn damping_and_damping_ratio_together_are_rejected() {
     let t = edit(
         "damping_ratio = 0.5",
@@ -710,6 +736,7 @@ const KEYS: &[&str] = &[
     "fluid.cells",
     "fluid.liquid.density",
     "fluid.cfl",
+    "fluid.particle_surfaces",
     "feeds",
     "feeds[0].rate",
     "feeds[0].region",

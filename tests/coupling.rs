@@ -410,9 +410,11 @@ fn heavy_disk_settles_and_rests_on_the_floor() {
 
 #[test]
 fn liquid_volume_is_conserved_as_a_disk_falls_through_the_surface() {
-    for n in [32, 64] {
+    // both surface conditions: the free-slip one advects the fluid's own momentum
+    let free_slip = ["fluid.particle_surfaces=\"free-slip\""];
+    for (n, sets) in [(32, &[][..]), (64, &[][..]), (64, &free_slip[..])] {
         let text = scene(n, 0.4, 2000.0, [0.5, 0.6], 0.6, "");
-        let (sim, frames) = common::run(&common::load_text(&text, &[]));
+        let (sim, frames) = common::run(&common::load_text(&text, sets));
         let fluid = sim.fluid.as_ref().unwrap();
         // The liquid outside the solid, Σ φ (1 − α) h²: the VOF carries ψ = φ (1 − α)
         // and the liquid the disk covers moves aside (fluid/displace.rs), so only
@@ -432,7 +434,7 @@ fn liquid_volume_is_conserved_as_a_disk_falls_through_the_surface() {
             .map(|(&f, _)| (-f).max(f - 1.0))
             .fold(0.0, f64::max);
         let y_end = frames.last().unwrap().particles[0].y;
-        eprintln!("{n}², falling disk (to y = {y_end:.3}): liquid volume drift {worst:.2e}, φ outside [0, 1] by {outside:.1e}");
+        eprintln!("{n}² {sets:?}, falling disk (to y = {y_end:.3}): liquid volume drift {worst:.2e}, φ outside [0, 1] by {outside:.1e}");
         assert!(
             y_end < 0.3,
             "the disk should have crossed the surface (y = {y_end})"
@@ -456,6 +458,37 @@ fn grid_momentum_x(f: &sieveflow::fluid::Fluid) -> f64 {
     p * g.cell_area()
 }
 
+/// A disk (σ = 2000, d = 0.1 m) launched at v₀ = 0.5 m/s in a liquid-filled 1 m box without
+/// gravity, from x = 0.4 m to t = `end` on an n² grid: its speed after the first step, at
+/// `settled` and at `end`, and the momentum identity's worst relative error (below).
+fn launched_disk(n: usize, settled: f64, end: f64, sets: &[&str]) -> [f64; 4] {
+    let (sigma, rho, v0) = (2000.0, 1000.0, 0.5);
+    let volume = std::f64::consts::PI * 0.05 * 0.05;
+    let text = scene(n, 1.0, sigma, [0.4, 0.5], end, "");
+    let mut all = vec![
+        "domain.gravity=[0.0, 0.0]",
+        "particles[0].velocity=[0.5, 0.0]",
+    ];
+    all.extend_from_slice(sets);
+    let loaded = common::load_text(&text, &all);
+    let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
+    let mut worst_identity: f64 = 0.0;
+    let (mut v_first, mut v_settled) = (None, None);
+    while sim.t < end - 1e-12 {
+        sim.step().unwrap();
+        let vp = sim.bodies.as_ref().unwrap().state(0).vx;
+        v_first.get_or_insert(vp);
+        if sim.t >= settled - 1e-12 {
+            v_settled.get_or_insert(vp);
+        }
+        let p = grid_momentum_x(sim.fluid.as_ref().unwrap());
+        worst_identity =
+            worst_identity.max((p - (sigma - rho) * volume * vp).abs() / (sigma * volume * v0));
+    }
+    let v_end = sim.bodies.as_ref().unwrap().state(0).vx;
+    [v_first.unwrap(), v_settled.unwrap(), v_end, worst_identity]
+}
+
 #[test]
 fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
     // No gravity, a liquid-filled box, a disk (σ = 2000) launched at 0.5 m/s. The walls
@@ -465,34 +498,12 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
     // coasts (d'Alembert). The coasting is measured from t = 0.02 s, once the liquid in the
     // cut cells has been set moving, to 0.12 s.
     let (sigma, rho, v0) = (2000.0, 1000.0, 0.5);
-    let volume = std::f64::consts::PI * 0.05 * 0.05;
     let ca = (0.25 + 0.0025) / (0.25 - 0.0025);
     let expected_start = sigma * v0 / (sigma + ca * rho);
     let (settled, end) = (0.02, 0.12);
     let mut runs = Vec::new();
     for n in [64, 128, 256] {
-        let text = scene(n, 1.0, sigma, [0.4, 0.5], end, "");
-        let sets = [
-            "domain.gravity=[0.0, 0.0]",
-            "particles[0].velocity=[0.5, 0.0]",
-        ];
-        let loaded = common::load_text(&text, &sets);
-        let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
-        let mut worst_identity: f64 = 0.0;
-        let (mut v_first, mut v_settled) = (None, None);
-        while sim.t < end - 1e-12 {
-            sim.step().unwrap();
-            let vp = sim.bodies.as_ref().unwrap().state(0).vx;
-            v_first.get_or_insert(vp);
-            if sim.t >= settled - 1e-12 {
-                v_settled.get_or_insert(vp);
-            }
-            let p = grid_momentum_x(sim.fluid.as_ref().unwrap());
-            worst_identity =
-                worst_identity.max((p - (sigma - rho) * volume * vp).abs() / (sigma * volume * v0));
-        }
-        let v_end = sim.bodies.as_ref().unwrap().state(0).vx;
-        let (v1, v2) = (v_first.unwrap(), v_settled.unwrap());
+        let [v1, v2, v_end, worst_identity] = launched_disk(n, settled, end, &[]);
         let start_err = (v1 - expected_start).abs() / expected_start;
         let settled_err = (v2 - expected_start) / expected_start;
         let coast_loss = (v2 - v_end) / v2;
@@ -522,6 +533,43 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
     // The blend makes the disk's surface no-slip, and the disk feels that surface's drag: a
     // coasting disk slows down, the loss falling with the grid towards ≈ 2.5 % per 0.1 s.
     assert!(falls(|r| r.1) && finest.1 < 0.08, "coasting loss: {runs:?}");
+}
+
+#[test]
+fn a_free_slip_disk_coasts_in_inviscid_liquid() {
+    // The same launch with `fluid.particle_surfaces = "free-slip"`: the liquid beside the
+    // disk keeps its own velocity through the blend, and the momentum advection carries
+    // it with its own mass (docs/method.md, "Free-slip particles"). d'Alembert: no drag.
+    let (settled, end) = (0.02, 0.12);
+    let expected_start = 2000.0 * 0.5 / (2000.0 + (0.25 + 0.0025) / (0.25 - 0.0025) * 1000.0);
+    let mut runs = Vec::new();
+    for n in [64, 128, 256] {
+        let [v1, v2, v_end, _] =
+            launched_disk(n, settled, end, &["fluid.particle_surfaces=\"free-slip\""]);
+        let start = (v1 - expected_start) / expected_start;
+        let kept = (v2 - expected_start) / expected_start;
+        let loss = (v2 - v_end) / v2;
+        eprintln!(
+            "{n}²: first step {v1:.4} m/s ({:+.1} % from theory), at {settled} s {v2:.4} ({:+.1} %), {:.1} % lost from {settled} to {end} s",
+            100.0 * start,
+            100.0 * kept,
+            100.0 * loss
+        );
+        runs.push((start, kept, loss));
+    }
+    // Measured: the first step 3.9 / 2.4 / 1.3 % above theory (Eq. 4 alone, no rim),
+    // the speed at 0.02 s within 0.5 % of it, the loss 4.4 / 2.7 / 1.8 % per 0.1 s.
+    // Bounds: the measured values with ~20 % margin; start and loss fall with the grid.
+    let falls = |k: fn(&(f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
+    assert!(falls(|r| r.0) && runs[2].0 < 0.016, "first step: {runs:?}");
+    assert!(
+        runs.iter().all(|r| r.1.abs() < 0.007),
+        "speed at {settled} s: {runs:?}"
+    );
+    assert!(
+        falls(|r| r.2) && runs[1].2 < 0.033 && runs[2].2 < 0.022,
+        "coasting loss: {runs:?}"
+    );
 }
 
 #[test]

@@ -732,6 +732,20 @@ fn resolve_fluid(f: &FluidSpec, size: [f64; 2], max_dt: f64) -> Result<FluidPara
             max: b.max,
         });
     }
+    let walls = |w: schema::Walls| match w {
+        schema::Walls::FreeSlip => Walls::FreeSlip,
+        schema::Walls::NoSlip => Walls::NoSlip,
+    };
+    let particle_surfaces = walls(f.particle_surfaces.unwrap_or(schema::Walls::NoSlip));
+    if particle_surfaces == Walls::FreeSlip && (f.liquid.viscosity > 0.0 || f.gas.viscosity > 0.0) {
+        return Err(CaseError::invalid(
+            "fluid.particle_surfaces",
+            format!(
+                "\"free-slip\" is the inviscid (Euler) condition: it needs liquid.viscosity = gas.viscosity = 0 (got {} and {} Pa s); a viscous fluid takes \"no-slip\"",
+                f.liquid.viscosity, f.gas.viscosity
+            ),
+        ));
+    }
     let cfl = f.cfl.unwrap_or(DEFAULT_CFL);
     let boundaries = resolve_boundaries(&f.boundaries, size, hx, cfl, max_dt)?;
     let phase = |p: &schema::PhaseSpec| Phase {
@@ -740,10 +754,8 @@ fn resolve_fluid(f: &FluidSpec, size: [f64; 2], max_dt: f64) -> Result<FluidPara
     };
     Ok(FluidParams {
         cells: f.cells,
-        walls: match f.walls {
-            schema::Walls::FreeSlip => Walls::FreeSlip,
-            schema::Walls::NoSlip => Walls::NoSlip,
-        },
+        walls: walls(f.walls),
+        particle_surfaces,
         cfl,
         liquid: phase(&f.liquid),
         gas: phase(&f.gas),

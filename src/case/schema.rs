@@ -333,6 +333,9 @@ pub struct FluidSpec {
     pub cells: [usize; 2],
     #[serde(default)]
     pub walls: Walls,
+    /// The velocity condition on the particles' surfaces; `None`: no-slip.
+    #[serde(default)]
+    pub particle_surfaces: Option<Walls>,
     #[serde(default)]
     pub cfl: Option<f64>,
     pub liquid: PhaseSpec,

@@ -121,6 +121,19 @@ pub struct Momentum {
     mass_a: Vec<f64>,
     flux_b: Vec<f64>,
     mass_b: Vec<f64>,
+    /// With solids: the cells' fluid mass between the sweeps and after them, per unit
+    /// volume (from the VOF's ψ and fluid part 1 − α). Rewritten every step.
+    #[serde(skip)]
+    fluid_mid: Vec<f64>,
+    #[serde(skip)]
+    fluid_new: Vec<f64>,
+}
+
+/// Where solids cut the grid, the cells' liquid ψ and fluid part 1 − α after the VOF
+/// step: the momentum advected is the fluid's, carried by the fluid's own mass.
+pub struct FluidParts<'a> {
+    pub liquid: &'a [f64],
+    pub open: &'a [f64],
 }
 
 impl Momentum {
@@ -134,6 +147,8 @@ impl Momentum {
             mass_a: vec![0.0; g.cells()],
             flux_b: vec![0.0; corners],
             mass_b: vec![0.0; corners],
+            fluid_mid: Vec::new(),
+            fluid_new: Vec::new(),
         }
     }
 
@@ -153,8 +168,10 @@ impl Momentum {
         rho_gas: f64,
         dt: f64,
         boundary: Option<&Boundary>,
+        parts: Option<FluidParts>,
     ) {
         let k = dt / g.h;
+        let parts_given = parts.is_some();
         let band = SINGLE_PHASE * (rho_liquid - rho_gas);
         let pure = (rho_gas + band, rho_liquid - band);
         // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume
@@ -166,6 +183,10 @@ impl Momentum {
             Band::new(&mut self.rho_mid, 0, nx),
         );
         let (uu, vv) = (&*u, &*v);
+        // with the fluid's own masses, the fluid's volume through the interior faces (vof.rs)
+        let open_flux = parts
+            .is_some()
+            .then_some((&vof.open_flux_x[..], &vof.open_flux_y[..]));
         // rows of u-faces, v-faces (the last band also the top row) and cells
         par::for_rows(0..ny, 3 * nx, out, move |rows, (mut mx, mut my, mut rm)| {
             let last = rows.end == ny;
@@ -178,6 +199,14 @@ impl Momentum {
             {
                 *m = rho_liquid * fl + rho_gas * (vel * k - fl);
             }
+            if let Some((open_x, _)) = open_flux {
+                for j in rows.clone() {
+                    for f in j * (nx + 1) + 1..(j + 1) * (nx + 1) - 1 {
+                        let fl = vof.flux_x[f];
+                        mx[f] = rho_liquid * fl + rho_gas * (open_x[f] - fl);
+                    }
+                }
+            }
             let faces = rows.start * nx..(rows.end + last as usize) * nx;
             for ((m, &vel), &fl) in my
                 .slice_mut(faces.clone())
@@ -186,6 +215,12 @@ impl Momentum {
                 .zip(&vof.flux_y[faces])
             {
                 *m = rho_liquid * fl + rho_gas * (vel * k - fl);
+            }
+            if let Some((_, open_y)) = open_flux {
+                for f in (rows.start.max(1) * nx)..(rows.end * nx) {
+                    let fl = vof.flux_y[f];
+                    my[f] = rho_liquid * fl + rho_gas * (open_y[f] - fl);
+                }
             }
             let cells = rows.start * nx..rows.end * nx;
             for (r, &f) in rm
@@ -197,18 +232,47 @@ impl Momentum {
             }
         });
         let rho_mid = std::mem::take(&mut self.rho_mid);
+        // the control volumes' masses after each sweep: with solids the fluid's alone
+        let (fluid_mid, fluid_new) = (
+            std::mem::take(&mut self.fluid_mid),
+            std::mem::take(&mut self.fluid_new),
+        );
+        let (fluid_mid, fluid_new) = match parts {
+            Some(parts) => {
+                let mass = |liquid: &[f64], open: &[f64], out: &mut Vec<f64>| {
+                    out.clear();
+                    out.extend(
+                        liquid
+                            .iter()
+                            .zip(open)
+                            .map(|(&l, &o)| rho_gas * o + (rho_liquid - rho_gas) * l),
+                    );
+                };
+                let (mut mid, mut new) = (fluid_mid, fluid_new);
+                mass(&vof.liquid_mid, &vof.open_mid, &mut mid);
+                mass(parts.liquid, parts.open, &mut new);
+                (mid, new)
+            }
+            None => (fluid_mid, fluid_new),
+        };
+        let (after_first, after_second): (&[f64], &[f64]) = if parts_given {
+            (&fluid_mid, &fluid_new)
+        } else {
+            (&rho_mid, rho_new)
+        };
         // The tangential momentum carried through each side's faces: none on a wall (no
         // mass crosses), zero tangential velocity at an inflow, the value inside at an
         // open side.
         let sides = boundary.map(|b| Side::ALL.map(|s| b.kind(s)));
         if vof.last_x_first {
-            self.sweep_x(g, u, v, rho_old, &rho_mid, pure, sides);
-            self.sweep_y(g, u, v, &rho_mid, rho_new, pure, sides);
+            self.sweep_x(g, u, v, rho_old, after_first, pure, sides);
+            self.sweep_y(g, u, v, &rho_mid, after_second, pure, sides);
         } else {
-            self.sweep_y(g, u, v, rho_old, &rho_mid, pure, sides);
-            self.sweep_x(g, u, v, &rho_mid, rho_new, pure, sides);
+            self.sweep_y(g, u, v, rho_old, after_first, pure, sides);
+            self.sweep_x(g, u, v, &rho_mid, after_second, pure, sides);
         }
         self.rho_mid = rho_mid;
+        (self.fluid_mid, self.fluid_new) = (fluid_mid, fluid_new);
     }
 
     /// The x-sweep: the x-fluxes of the u- and v-control volumes, their masses going from
@@ -273,7 +337,9 @@ impl Momentum {
                         let (w, e) = (g.c(i - 1, j), g.c(i, j));
                         let m_after = 0.5 * (rho_a[w] + rho_a[e]);
                         let out = (flux_a[e] - flux_a[w]) - (mass_a[e] - mass_a[w]) * *u;
-                        *u -= out / m_after;
+                        if m_after > 0.0 {
+                            *u -= out / m_after; // (a covered control volume holds no fluid)
+                        }
                     }
                 });
             }
@@ -342,7 +408,9 @@ impl Momentum {
                         let m_after = 0.5 * (rho_a[g.c(i, j - 1)] + rho_a[g.c(i, j)]);
                         let (w, e) = (j * stride + i, j * stride + i + 1);
                         let out = (flux_b[e] - flux_b[w]) - (mass_b[e] - mass_b[w]) * v[i];
-                        v[i] -= out / m_after;
+                        if m_after > 0.0 {
+                            v[i] -= out / m_after;
+                        }
                     }
                 });
             }
@@ -431,7 +499,9 @@ impl Momentum {
                         let m_after = 0.5 * (rho_a[g.c(i - 1, j)] + rho_a[g.c(i, j)]);
                         let (s, n) = (j * stride + i, (j + 1) * stride + i);
                         let out = (flux_b[n] - flux_b[s]) - (mass_b[n] - mass_b[s]) * u[i];
-                        u[i] -= out / m_after;
+                        if m_after > 0.0 {
+                            u[i] -= out / m_after;
+                        }
                     }
                 });
             }
@@ -490,7 +560,9 @@ impl Momentum {
                         let (s, n) = (g.c(i, j - 1), g.c(i, j));
                         let m_after = 0.5 * (rho_a[s] + rho_a[n]);
                         let out = (flux_a[n] - flux_a[s]) - (mass_a[n] - mass_a[s]) * *v;
-                        *v -= out / m_after;
+                        if m_after > 0.0 {
+                            *v -= out / m_after;
+                        }
                     }
                 });
             }

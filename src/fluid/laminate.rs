@@ -62,6 +62,14 @@ pub fn solid_mobility(alpha: f64, mass: f64, fluid: f64, along: f64, sigma: f64)
     (1.0 - along) / (mass + (1.0 - alpha) * fluid) + along / sigma
 }
 
+/// What the fluid layer of the same face (density ρ̄) takes of the pressure gradient: the
+/// face's acceleration across the layers, its own 1/ρ̄ along them. With `solid_mobility`,
+/// α times that plus 1 − α times this is `face_mobility`: the layers' momenta add up to the face's.
+#[inline]
+pub fn fluid_mobility(alpha: f64, mass: f64, fluid: f64, along: f64) -> f64 {
+    (1.0 - along) / (mass + (1.0 - alpha) * fluid) + along / fluid
+}
+
 /// n² of a face whose centre is `along` (in its own direction) and `across` from a disk's
 /// centre: the share of the face's direction along the disk's normal there.
 #[inline]
@@ -107,6 +115,12 @@ mod tests {
         // along the layers the solid keeps its own 1/σ, across them it moves with the face
         assert!((solid_mobility(alpha, m, rho, 1.0, sigma) - 1.0 / sigma).abs() < 1e-18);
         assert!((solid_mobility(alpha, m, rho, 0.0, sigma) - arithmetic).abs() < 1e-18);
+        // the layers' mobilities, weighted by their fractions, are the face's
+        for along in [0.0, 0.4, 1.0] {
+            let layers = alpha * solid_mobility(alpha, m, rho, along, sigma)
+                + (1.0 - alpha) * fluid_mobility(alpha, m, rho, along);
+            assert!((layers - face_mobility(alpha, m, rho, along)).abs() < 1e-18);
+        }
         // a uniform medium is the same either way
         assert!((face_mobility(alpha, alpha * rho, rho, 0.4) - 1.0 / rho).abs() < 1e-18);
     }

@@ -19,8 +19,9 @@ pub mod viscous;
 pub mod vof;
 
 use crate::par::{self, Band};
-use crate::scene::{FluidParams, Side};
+use crate::scene::{FluidParams, Side, Walls};
 pub use grid::Grid;
+use laminate::{along_share, face_fluid_density, fluid_mobility};
 use serde::{Deserialize, Serialize};
 
 /// The coupling's view of the solids in the grid (`Fluid::solids_mut`).
@@ -42,6 +43,17 @@ pub struct SolidsMut<'a> {
     /// The cells covered now and before (`Fluid::covered`, `Fluid::vacated`).
     pub covered: &'a mut Vec<usize>,
     pub vacated: &'a mut Vec<usize>,
+}
+
+/// The faces the blend of the solids' velocity writes (`Fluid::blend_faces`), and the
+/// cells' fluid density ρ and solid fraction α it reads.
+pub struct BlendFaces<'a> {
+    pub u: &'a mut [f64],
+    pub v: &'a mut [f64],
+    /// Where the solids slip (`Fluid::slips`): the fluid's own u and v, kept through the blend.
+    pub fluid_parts: Option<(&'a mut [f64], &'a mut [f64])>,
+    pub rho: &'a [f64],
+    pub solid: &'a [f64],
 }
 
 #[derive(Clone, Serialize, Deserialize)]
@@ -75,6 +87,13 @@ pub struct Fluid {
     /// [m/s]: the face's fluid part carries the rest of its flux (vof.rs).
     solid_u_flux: Vec<f64>,
     solid_v_flux: Vec<f64>,
+    /// Free-slip solids: the fluid's own velocity on every face, u where no solid
+    /// cuts the face's control volume and its fluid layer's where one does (laminate.rs).
+    /// The momentum advection carries it and the blend keeps it (docs/method.md,
+    /// "Free-slip particles").
+    fluid_u: Vec<f64>,
+    fluid_v: Vec<f64>,
+    free_slip_particles: bool,
     /// Liquid volume fraction of each whole cell, ψ = φ (1 − α): what the VOF conserves
     /// where solids cut the grid (displace.rs).
     liquid: Vec<f64>,
@@ -151,6 +170,9 @@ impl Fluid {
             solid_v_normal: Vec::new(),
             solid_u_flux: Vec::new(),
             solid_v_flux: Vec::new(),
+            fluid_u: Vec::new(),
+            fluid_v: Vec::new(),
+            free_slip_particles: spec.particle_surfaces == Walls::FreeSlip,
             liquid: Vec::new(),
             carried_open: Vec::new(),
             transported: false,
@@ -278,6 +300,10 @@ impl Fluid {
             self.solid_v_normal = vec![0.0; g.v_faces()];
             self.solid_u_flux = vec![0.0; g.u_faces()];
             self.solid_v_flux = vec![0.0; g.v_faces()];
+            if self.slips() {
+                self.fluid_u = self.u.clone();
+                self.fluid_v = self.v.clone();
+            }
             self.liquid = self.phi.clone(); // no solid yet: ψ = φ
             self.carried_open = vec![1.0; g.cells()];
             self.displacement = displace::Displacement::new(&g);
@@ -361,10 +387,22 @@ impl Fluid {
         (&mut self.u, &mut self.v)
     }
 
-    /// The face velocities to change, and the cells' fluid density ρ = φ ρ_l + (1 − φ) ρ_g
-    /// (without the solids) and solid fraction, to weigh the change by.
-    pub fn u_faces_and_fluid_density(&mut self) -> (&mut [f64], &mut [f64], &[f64], &[f64]) {
-        (&mut self.u, &mut self.v, &self.rho, &self.solid)
+    /// What the blend of the solids' velocity (coupling.rs) reads and writes.
+    pub fn blend_faces(&mut self) -> BlendFaces<'_> {
+        let slips = self.slips();
+        BlendFaces {
+            u: &mut self.u,
+            v: &mut self.v,
+            fluid_parts: slips.then_some((&mut self.fluid_u[..], &mut self.fluid_v[..])),
+            rho: &self.rho,
+            solid: &self.solid,
+        }
+    }
+
+    /// Whether the solids' surfaces are free-slip (`FluidParams::particle_surfaces`, an
+    /// inviscid fluid only): only their normal velocity binds the fluid, Euler's condition.
+    pub fn slips(&self) -> bool {
+        self.free_slip_particles
     }
 
     /// The cells' fluid density ρ = φ ρ_l + (1 − φ) ρ_g, without the solids [kg/m³].
@@ -436,6 +474,11 @@ impl Fluid {
         self.liquid_out += self.vof.left * g.cell_area();
         self.update_density();
         let t1 = std::time::Instant::now();
+        if self.has_solids && self.slips() {
+            // the VOF moved φ with the mixture's flux; the momentum is the fluid's own
+            self.u.copy_from_slice(&self.fluid_u);
+            self.v.copy_from_slice(&self.fluid_v);
+        }
         self.momentum.advect(
             &g,
             &mut self.u,
@@ -447,6 +490,10 @@ impl Fluid {
             self.rho_gas,
             dt,
             self.boundary.as_ref(),
+            (self.has_solids && self.free_slip_particles).then_some(advect::FluidParts {
+                liquid: &self.liquid,
+                open: &self.carried_open,
+            }),
         ); // 2.
         let t2 = std::time::Instant::now();
         self.add_gravity(dt); // 3.
@@ -644,7 +691,58 @@ impl Fluid {
                 }
             }
         }
+        if self.has_solids && self.slips() {
+            self.accelerate_fluid_parts(dt);
+        }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
+    }
+
+    /// After the projection: the fluid layer of each cut face takes its own share of the
+    /// pressure gradient, −Δt ∂p/∂x_i times `fluid_mobility` (laminate.rs; the face's
+    /// mobility is α_f times the solid's plus 1 − α_f times this); every other face's
+    /// fluid velocity is the face's.
+    fn accelerate_fluid_parts(&mut self, dt: f64) {
+        let g = self.grid;
+        let (nx, inv_h) = (g.nx, 1.0 / g.h);
+        let phases = [self.rho_liquid, self.rho_gas];
+        let (p, rho, alpha) = (&self.p[..], &self.rho[..], &self.solid[..]);
+        let (u, v) = (&self.u[..], &self.v[..]);
+        let (solid_u, solid_v) = (&self.solid_u[..], &self.solid_v[..]);
+        let (mass_u, mass_v) = (&self.solid_u_mass[..], &self.solid_v_mass[..]);
+        let (normal_u, normal_v) = (&self.solid_u_normal[..], &self.solid_v_normal[..]);
+        // the fluid layer's acceleration on a face between cells `lo` and `hi`
+        let layer = move |a: f64, mass: f64, normal: f64, lo: usize, hi: usize| {
+            let fluid = face_fluid_density([rho[lo], rho[hi]], [alpha[lo], alpha[hi]]);
+            let along = along_share(normal, fluid, phases);
+            -fluid_mobility(a, mass, fluid, along) * (p[hi] - p[lo]) * inv_h
+        };
+        let out = (
+            Band::new(&mut self.fluid_u, 0, nx + 1),
+            Band::new(&mut self.fluid_v, 0, nx),
+        );
+        par::for_rows(0..g.ny, 2 * nx, out, move |rows, (mut fu, mut fv)| {
+            for j in rows {
+                for f in g.u(0, j)..=g.u(nx, j) {
+                    let (i, a) = (f - g.u(0, j), solid_u[f]);
+                    fu[f] = if a > 0.0 && a < 1.0 {
+                        fu[f] + dt * layer(a, mass_u[f], normal_u[f], g.c(i - 1, j), g.c(i, j))
+                    } else {
+                        u[f]
+                    };
+                }
+                for f in g.v(0, j)..g.v(0, j) + nx {
+                    let (i, a) = (f - g.v(0, j), solid_v[f]);
+                    fv[f] = if a > 0.0 && a < 1.0 {
+                        fv[f] + dt * layer(a, mass_v[f], normal_v[f], g.c(i, j - 1), g.c(i, j))
+                    } else {
+                        v[f]
+                    };
+                }
+            }
+        });
+        // the top row of v-faces (a wall or a side: no solid in its control volume)
+        let top = g.v(0, g.ny)..g.v(0, g.ny) + nx;
+        self.fluid_v[top.clone()].copy_from_slice(&self.v[top]);
     }
 
     /// The pressure of open face `k` of `side` for this projection (`boundary`'s module

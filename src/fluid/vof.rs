@@ -97,6 +97,17 @@ pub struct Vof {
     outflow_scale: Vec<f64>,
     #[serde(skip)]
     limited_rows: Vec<bool>,
+    /// With solids: the fluid part's volume flux through each face in the last step
+    /// (fraction of h², `fluid_flux`), and the cells' liquid ψ and fluid part between its
+    /// two sweeps: the momentum advection's masses (advect.rs). Rewritten every step.
+    #[serde(skip)]
+    pub open_flux_x: Vec<f64>,
+    #[serde(skip)]
+    pub open_flux_y: Vec<f64>,
+    #[serde(skip)]
+    pub liquid_mid: Vec<f64>,
+    #[serde(skip)]
+    pub open_mid: Vec<f64>,
 }
 
 impl Vof {
@@ -115,6 +126,10 @@ impl Vof {
             left: 0.0,
             outflow_scale: Vec::new(),
             limited_rows: Vec::new(),
+            open_flux_x: Vec::new(),
+            open_flux_y: Vec::new(),
+            liquid_mid: Vec::new(),
+            open_mid: Vec::new(),
         }
     }
 
@@ -271,42 +286,59 @@ impl Vof {
         } else {
             &mut self.flux_y
         });
+        let mut open_flux = std::mem::take(if along_x {
+            &mut self.open_flux_x
+        } else {
+            &mut self.open_flux_y
+        });
+        open_flux.resize(if face_solids.is_some() { flux.len() } else { 0 }, 0.0);
         {
             let (this, phi) = (&*self, &*phi);
             let stride = if along_x { nx + 1 } else { nx };
             par::for_rows(
                 0..ny,
                 nx,
-                Band::new(&mut flux, 0, stride),
-                move |rows, mut flux| {
+                (
+                    Band::new(&mut flux, 0, stride),
+                    Band::new(&mut open_flux, 0, stride),
+                ),
+                move |rows, (mut flux, mut open_flux)| {
                     // locals, not loads through the closure (stores via a Band may alias those)
                     let (g, phi, vel) = (*g, phi, vel);
-                    // the liquid through face f between cells `below` and `above`
+                    // the liquid through face f between cells `below` and `above`, and with
+                    // solids the fluid's volume through it
                     let liquid = |f: usize, below: usize, above: usize| {
                         let Some((solid, solid_flux, cell)) = face_solids else {
                             let sigma = vel[f] * k;
                             let donor = if sigma > 0.0 { below } else { above };
-                            return this.face_flux(phi, donor, sigma, along_x);
+                            return (this.face_flux(phi, donor, sigma, along_x), sigma);
                         };
                         let beside_covered = cell[below] >= 1.0 || cell[above] >= 1.0;
                         let sigma = fluid_flux(vel[f], solid[f], solid_flux[f], beside_covered, k);
                         if sigma == 0.0 {
-                            return 0.0;
+                            return (0.0, 0.0);
                         }
                         let donor = if sigma > 0.0 { below } else { above };
                         // the slab the fluid itself crosses: its volume over the face's fluid
                         // part 1 − α_f (> 0 where it carries any)
                         let slab = (sigma / (1.0 - solid[f])).clamp(-1.0, 1.0);
-                        sigma * this.slab_liquid(phi, donor, slab, along_x)
+                        (sigma * this.slab_liquid(phi, donor, slab, along_x), sigma)
+                    };
+                    let with_solids = face_solids.is_some();
+                    let mut put = |f: usize, (liquid, fluid): (f64, f64)| {
+                        flux[f] = liquid;
+                        if with_solids {
+                            open_flux[f] = fluid;
+                        }
                     };
                     for j in rows {
                         if along_x {
                             for i in 1..nx {
-                                flux[g.u(i, j)] = liquid(g.u(i, j), g.c(i - 1, j), g.c(i, j));
+                                put(g.u(i, j), liquid(g.u(i, j), g.c(i - 1, j), g.c(i, j)));
                             }
                         } else if j > 0 {
                             for i in 0..nx {
-                                flux[g.v(i, j)] = liquid(g.v(i, j), g.c(i, j - 1), g.c(i, j));
+                                put(g.v(i, j), liquid(g.v(i, j), g.c(i, j - 1), g.c(i, j)));
                             }
                         }
                     }
@@ -393,9 +425,9 @@ impl Vof {
             }
         }
         if along_x {
-            self.flux_x = flux;
+            (self.flux_x, self.open_flux_x) = (flux, open_flux);
         } else {
-            self.flux_y = flux;
+            (self.flux_y, self.open_flux_y) = (flux, open_flux);
         }
     }
 
@@ -433,6 +465,12 @@ impl Vof {
         let (first, second) = if x_first { (u, v) } else { (v, u) };
         self.sweep(g, phi, first, dt, x_first, boundary, solids.as_mut());
         self.phi_mid.copy_from_slice(phi);
+        if let Some(s) = &solids {
+            self.liquid_mid.clear();
+            self.liquid_mid.extend_from_slice(s.liquid);
+            self.open_mid.clear();
+            self.open_mid.extend_from_slice(s.open);
+        }
         self.sweep(g, phi, second, dt, !x_first, boundary, solids.as_mut());
         self.last_x_first = x_first;
         self.x_first = !x_first;
