@@ -44,9 +44,9 @@ center = [{x}, {y}]
 
 /// Mean accelerations of a disk released at rest in still liquid, over its first 1, 10 and
 /// 40 steps (1 ms each; 40 steps move it 2.6 mm, a third of a cell at 128²).
-fn early_accelerations(cells: usize, density: f64) -> [f64; 3] {
+fn early_accelerations(cells: usize, density: f64, sets: &[&str]) -> [f64; 3] {
     let text = scene(cells, 1.0, density, [0.5, 0.5], 0.04, "");
-    let loaded = common::load_text(&text, &[]);
+    let loaded = common::load_text(&text, sets);
     let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
     let mut out = [0.0; 3];
     for step in 1..=40 {
@@ -74,7 +74,7 @@ fn released_disk_starts_with_the_added_mass_acceleration() {
         let buoyancy_only = -(r - 1.0) / r * g;
         let runs: Vec<[f64; 3]> = [64, 128, 256]
             .iter()
-            .map(|&n| early_accelerations(n, density))
+            .map(|&n| early_accelerations(n, density, &[]))
             .collect();
         let a: Vec<f64> = runs.iter().map(|r| r[0]).collect();
         let err: Vec<f64> = a.iter().map(|x| ((x - theory) / theory).abs()).collect();
@@ -113,6 +113,36 @@ fn released_disk_starts_with_the_added_mass_acceleration() {
                 "σ = {density}: mean acceleration over the first steps {lag:?} below theory"
             );
         }
+        // Free-slip particles: the first step is the same (the liquid is at rest), and the
+        // liquid beside the disk is no longer dragged along after it.
+        let slip: Vec<[f64; 3]> = [64, 128, 256]
+            .iter()
+            .map(|&n| early_accelerations(n, density, &["fluid.particle_surfaces=\"free-slip\""]))
+            .collect();
+        let lag = |runs: &[[f64; 3]], k: usize| -> Vec<f64> {
+            runs.iter().map(|r| 1.0 - r[k] / theory).collect()
+        };
+        eprintln!(
+            "σ = {density}, free-slip: first step {:?}, lag over 10 steps {:?}, over 40 steps {:?} (no-slip {:?})",
+            slip.iter().map(|r| r[0]).collect::<Vec<_>>(),
+            lag(&slip, 1),
+            lag(&slip, 2),
+            lag(&runs, 2)
+        );
+        assert!(
+            slip.iter().zip(&runs).all(|(s, r)| s[0] == r[0]),
+            "the first step does not depend on the surface condition"
+        );
+        // Measured over 40 steps: 2.3 / 1.0 / 0.5 % below theory (σ = 2000) and 1.7 / 0.7 /
+        // 0.4 % (σ = 500) at 64² / 128² / 256², against 16 / 9 / 4 and 26 / 16 / 7 % no-slip.
+        let over_40 = lag(&slip, 2);
+        assert!(
+            over_40[2].abs() < over_40[1].abs()
+                && over_40[1].abs() < over_40[0].abs()
+                && over_40[1].abs() < 0.012
+                && over_40[2].abs() < 0.0065,
+            "σ = {density}, free-slip: mean acceleration over 40 steps {over_40:?} below theory"
+        );
     }
 }
 
