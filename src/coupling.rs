@@ -25,7 +25,7 @@
 //!   cannot overshoot it (docs/method.md, "The rim's momentum, added to Eq. 4").
 
 use crate::contact::Bodies;
-use crate::fluid::laminate::{along_share, face_fluid_density, normal_share, solid_mobility};
+use crate::fluid::laminate::{cut_face, face_fluid_density, normal_share, solid_mobility};
 use crate::fluid::Fluid;
 use serde::{Deserialize, Serialize};
 
@@ -303,8 +303,7 @@ impl Coupling {
                 return accel;
             }
             let gradient = (p[hi] - p[lo]) / h;
-            let fluid_density = face_fluid_density([rho[lo], rho[hi]], [alpha[lo], alpha[hi]]);
-            let along = along_share(normal, fluid_density, phases);
+            let (fluid_density, along) = cut_face(rho, alpha, lo, hi, normal, phases);
             -gradient * solid_mobility(a, a * sigma, fluid_density, along, sigma)
         };
         let [mut fx, mut fy, mut torque] = [0.0; 3];

@@ -171,7 +171,6 @@ impl Momentum {
         parts: Option<FluidParts>,
     ) {
         let k = dt / g.h;
-        let parts_given = parts.is_some();
         let band = SINGLE_PHASE * (rho_liquid - rho_gas);
         let pure = (rho_gas + band, rho_liquid - band);
         // Cell-face mass fluxes: liquid part from the VOF, gas part the rest of the volume
@@ -233,32 +232,22 @@ impl Momentum {
         });
         let rho_mid = std::mem::take(&mut self.rho_mid);
         // the control volumes' masses after each sweep: with solids the fluid's alone
-        let (fluid_mid, fluid_new) = (
+        let (mut fluid_mid, mut fluid_new) = (
             std::mem::take(&mut self.fluid_mid),
             std::mem::take(&mut self.fluid_new),
         );
-        let (fluid_mid, fluid_new) = match parts {
-            Some(parts) => {
-                let mass = |liquid: &[f64], open: &[f64], out: &mut Vec<f64>| {
-                    out.clear();
-                    out.extend(
-                        liquid
-                            .iter()
-                            .zip(open)
-                            .map(|(&l, &o)| rho_gas * o + (rho_liquid - rho_gas) * l),
-                    );
-                };
-                let (mut mid, mut new) = (fluid_mid, fluid_new);
-                mass(&vof.liquid_mid, &vof.open_mid, &mut mid);
-                mass(parts.liquid, parts.open, &mut new);
-                (mid, new)
-            }
-            None => (fluid_mid, fluid_new),
+        let fluid_mass = |liquid: &[f64], open: &[f64], out: &mut Vec<f64>| {
+            out.clear();
+            let mass = |(&l, &o): (&f64, &f64)| rho_gas * o + (rho_liquid - rho_gas) * l;
+            out.extend(liquid.iter().zip(open).map(mass));
         };
-        let (after_first, after_second): (&[f64], &[f64]) = if parts_given {
-            (&fluid_mid, &fluid_new)
-        } else {
-            (&rho_mid, rho_new)
+        let (after_first, after_second): (&[f64], &[f64]) = match &parts {
+            Some(parts) => {
+                fluid_mass(&vof.liquid_mid, &vof.open_mid, &mut fluid_mid);
+                fluid_mass(parts.liquid, parts.open, &mut fluid_new);
+                (&fluid_mid, &fluid_new)
+            }
+            None => (&rho_mid, rho_new),
         };
         // The tangential momentum carried through each side's faces: none on a wall (no
         // mass crosses), zero tangential velocity at an inflow, the value inside at an

@@ -43,6 +43,22 @@ pub fn along_share(normal: f64, fluid: f64, phases: [f64; 2]) -> f64 {
     (1.0 - normal) * liquid_share
 }
 
+/// The fluid density ρ̄ of the face between cells `lo` and `hi` (`face_fluid_density`,
+/// from the cells' fluid density `rho` and solid fraction `alpha`) and the share of its
+/// flux along the layers (`along_share`, `normal` = n²): what each layer's mobility reads.
+#[inline]
+pub fn cut_face(
+    rho: &[f64],
+    alpha: &[f64],
+    lo: usize,
+    hi: usize,
+    normal: f64,
+    phases: [f64; 2],
+) -> (f64, f64) {
+    let fluid = face_fluid_density([rho[lo], rho[hi]], [alpha[lo], alpha[hi]]);
+    (fluid, along_share(normal, fluid, phases))
+}
+
 /// 1/ρ_f of a face: what the projection's operator and its correction use; `along` is
 /// the share of its flux along the layers (`along_share`).
 #[inline]

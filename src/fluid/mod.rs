@@ -21,7 +21,7 @@ pub mod vof;
 use crate::par::{self, Band};
 use crate::scene::{FluidParams, Side, Walls};
 pub use grid::Grid;
-use laminate::{along_share, face_fluid_density, fluid_mobility};
+use laminate::{cut_face, fluid_mobility};
 use serde::{Deserialize, Serialize};
 
 /// The coupling's view of the solids in the grid (`Fluid::solids_mut`).
@@ -465,6 +465,7 @@ impl Fluid {
             v_flux: &self.solid_v_flux,
             liquid: &mut self.liquid,
             open: &mut self.carried_open,
+            fluid_masses: self.free_slip_particles,
         });
         self.transported = self.has_solids;
         let phi = &mut self.phi;
@@ -712,8 +713,7 @@ impl Fluid {
         let (normal_u, normal_v) = (&self.solid_u_normal[..], &self.solid_v_normal[..]);
         // the fluid layer's acceleration on a face between cells `lo` and `hi`
         let layer = move |a: f64, mass: f64, normal: f64, lo: usize, hi: usize| {
-            let fluid = face_fluid_density([rho[lo], rho[hi]], [alpha[lo], alpha[hi]]);
-            let along = along_share(normal, fluid, phases);
+            let (fluid, along) = cut_face(rho, alpha, lo, hi, normal, phases);
             -fluid_mobility(a, mass, fluid, along) * (p[hi] - p[lo]) * inv_h
         };
         let out = (

@@ -17,7 +17,7 @@
 //! V-cycle runs in f32 (half the bytes for its memory-bound sweeps); CG, its operator and
 //! the velocity correction are f64.
 
-use super::laminate::{along_share, face_fluid_density, face_mobility};
+use super::laminate::{cut_face, face_mobility};
 use crate::par::{self, Band, Shared};
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Mul, Sub};
@@ -415,8 +415,8 @@ impl Pressure {
             if mass == 0.0 {
                 return 2.0 / (rho[c0] + rho[c1]); // no solid in the face's control volume
             }
-            let fluid = face_fluid_density([rho[c0], rho[c1]], [alpha[c0], alpha[c1]]);
-            face_mobility(fraction, mass, fluid, along_share(normal, fluid, phases))
+            let (fluid, along) = cut_face(rho, alpha, c0, c1, normal, phases);
+            face_mobility(fraction, mass, fluid, along)
         };
         par::for_rows(0..ny, 2 * nx, out, move |rows, (mut ax, mut ay)| {
             for j in rows {

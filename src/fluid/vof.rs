@@ -97,9 +97,10 @@ pub struct Vof {
     outflow_scale: Vec<f64>,
     #[serde(skip)]
     limited_rows: Vec<bool>,
-    /// With solids: the fluid part's volume flux through each face in the last step
-    /// (fraction of h², `fluid_flux`), and the cells' liquid ψ and fluid part between its
-    /// two sweeps: the momentum advection's masses (advect.rs). Rewritten every step.
+    /// With free-slip solids (`Solids::fluid_masses`): the fluid part's volume flux through
+    /// each face in the last step (fraction of h², `fluid_flux`), and the cells' liquid ψ
+    /// and fluid part between its two sweeps: the momentum advection's masses (advect.rs).
+    /// Rewritten every step.
     #[serde(skip)]
     pub open_flux_x: Vec<f64>,
     #[serde(skip)]
@@ -291,7 +292,8 @@ impl Vof {
         } else {
             &mut self.open_flux_y
         });
-        open_flux.resize(if face_solids.is_some() { flux.len() } else { 0 }, 0.0);
+        let record = solids.as_ref().is_some_and(|s| s.fluid_masses);
+        open_flux.resize(if record { flux.len() } else { 0 }, 0.0);
         {
             let (this, phi) = (&*self, &*phi);
             let stride = if along_x { nx + 1 } else { nx };
@@ -324,10 +326,9 @@ impl Vof {
                         let slab = (sigma / (1.0 - solid[f])).clamp(-1.0, 1.0);
                         (sigma * this.slab_liquid(phi, donor, slab, along_x), sigma)
                     };
-                    let with_solids = face_solids.is_some();
                     let mut put = |f: usize, (liquid, fluid): (f64, f64)| {
                         flux[f] = liquid;
-                        if with_solids {
+                        if record {
                             open_flux[f] = fluid;
                         }
                     };
@@ -465,7 +466,7 @@ impl Vof {
         let (first, second) = if x_first { (u, v) } else { (v, u) };
         self.sweep(g, phi, first, dt, x_first, boundary, solids.as_mut());
         self.phi_mid.copy_from_slice(phi);
-        if let Some(s) = &solids {
+        if let Some(s) = solids.as_ref().filter(|s| s.fluid_masses) {
             self.liquid_mid.clear();
             self.liquid_mid.extend_from_slice(s.liquid);
             self.open_mid.clear();
@@ -627,6 +628,9 @@ pub struct Solids<'a> {
     pub v_flux: &'a [f64],
     pub liquid: &'a mut [f64],
     pub open: &'a mut [f64],
+    /// Keep what the momentum advection's fluid masses read (`open_flux_x`, `open_flux_y`,
+    /// `liquid_mid`, `open_mid`): free-slip solids only (advect.rs).
+    pub fluid_masses: bool,
 }
 
 #[cfg(test)]
