@@ -580,7 +580,7 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
         let kept = (v2 - expected_start) / expected_start;
         let loss = (v2 - v_end) / v2;
         eprintln!(
-            "{n}²: first step {v1:.4} m/s ({:+.1} % from theory), at {settled} s {v2:.4} ({:+.1} %), {:.1} % lost from {settled} to {end} s",
+            "{n}²: first step {v1:.4} m/s ({:+.1} % from theory), at {settled} s {v2:.4} ({:+.1} %), {:.2} % lost from {settled} to {end} s",
             100.0 * start,
             100.0 * kept,
             100.0 * loss
@@ -588,8 +588,9 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
         runs.push((start, kept, loss));
     }
     // Measured: the first step 3.9 / 2.4 / 1.3 % above theory (Eq. 4 alone, no rim),
-    // the speed at 0.02 s within 0.5 % of it, the loss 4.4 / 2.7 / 1.8 % per 0.1 s.
-    // Bounds: the measured values with ~20 % margin; start and loss fall with the grid.
+    // the speed at 0.02 s within 0.5 % of it, the loss 3.27 / 1.81 / 0.95 % per 0.1 s
+    // (observed order 0.85, 0.93). Bounds: the measured values with ~20 % margin; start
+    // and loss fall with the grid, the loss by at least a factor 0.65 per halving of h.
     let falls = |k: fn(&(f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
     assert!(falls(|r| r.0) && runs[2].0 < 0.016, "first step: {runs:?}");
     assert!(
@@ -597,7 +598,7 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
         "speed at {settled} s: {runs:?}"
     );
     assert!(
-        falls(|r| r.2) && runs[1].2 < 0.033 && runs[2].2 < 0.022,
+        runs.windows(2).all(|w| w[1].2 < 0.65 * w[0].2) && runs[1].2 < 0.022 && runs[2].2 < 0.012,
         "coasting loss: {runs:?}"
     );
 }

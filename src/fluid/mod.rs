@@ -694,6 +694,7 @@ impl Fluid {
         }
         if self.has_solids && self.slips() {
             self.accelerate_fluid_parts(dt);
+            self.extend_fluid_into_covered_faces();
         }
         self.phase_seconds[3] += t0.elapsed().as_secs_f64();
     }
@@ -745,6 +746,21 @@ impl Fluid {
         self.fluid_v[top.clone()].copy_from_slice(&self.v[top]);
     }
 
+    /// A face a solid covers whole holds no fluid, but its fluid velocity is what the fluid
+    /// there starts with when the solid uncovers it, and what the momentum advection's
+    /// stencils read beside it. The solid's own velocity there made the fluid born behind a
+    /// moving disk stick to it: no-slip where none is meant, the "fresh cell" of moving
+    /// cut-cell boundaries (docs/method.md, "Free-slip particles"). So it is the mean of its
+    /// four neighbours' fluid velocities, each weighted by its fluid part 1 − α_f; covered
+    /// neighbours weigh nothing, so the pass reads no value it wrote, and faces deep inside
+    /// keep the solid's.
+    fn extend_fluid_into_covered_faces(&mut self) {
+        let g = self.grid;
+        let (nx, ny) = (g.nx, g.ny);
+        extend_into_covered(&mut self.fluid_u, &self.solid_u, nx + 1, ny, 1..nx, 0..ny);
+        extend_into_covered(&mut self.fluid_v, &self.solid_v, nx, ny + 1, 0..nx, 1..ny);
+    }
+
     /// The pressure of open face `k` of `side` for this projection (`boundary`'s module
     /// comment): at rest its own; below a reservoir's level, plus ρ_l c u_n; elsewhere
     /// where the predictor's flow enters, less ½ ρ u_n². `None` on a wall or an inflow.
@@ -770,5 +786,48 @@ impl Fluid {
         } else {
             pressure
         })
+    }
+}
+
+/// One set of faces (`width` × `height`, row-major), its fluid velocities `fluid` and solid
+/// fractions `solid`: each face in `columns` × `rows` that the solid covers whole takes the
+/// (1 − α)-weighted mean of its in-range neighbours (`Fluid::extend_fluid_into_covered_faces`).
+fn extend_into_covered(
+    fluid: &mut [f64],
+    solid: &[f64],
+    width: usize,
+    height: usize,
+    columns: std::ops::Range<usize>,
+    rows: std::ops::Range<usize>,
+) {
+    debug_assert_eq!(fluid.len(), width * height);
+    for j in rows.clone() {
+        for i in columns.clone() {
+            let f = j * width + i;
+            if solid[f] < 1.0 {
+                continue;
+            }
+            let (mut weight, mut sum) = (0.0, 0.0);
+            let mut add = |k: usize| {
+                let w = 1.0 - solid[k];
+                weight += w;
+                sum += w * fluid[k];
+            };
+            if i > columns.start {
+                add(f - 1);
+            }
+            if i + 1 < columns.end {
+                add(f + 1);
+            }
+            if j > rows.start {
+                add(f - width);
+            }
+            if j + 1 < rows.end {
+                add(f + width);
+            }
+            if weight > 0.0 {
+                fluid[f] = sum / weight;
+            }
+        }
     }
 }
