@@ -2,7 +2,7 @@
 //! is refused before anything is allocated, with both numbers and the largest grid that
 //! would fit, instead of aborting on an allocation failure.
 
-use crate::scene::Scene;
+use crate::scene::{Scene, Walls};
 
 /// Bytes the solver keeps per grid cell (the fields, the VOF's and the momentum advection's
 /// work arrays, the multigrid levels, the recorder's buffers), measured as the growth of
@@ -14,6 +14,10 @@ pub const VISCOUS_BYTES_PER_CELL: f64 = 24.0;
 /// More per cell with particles: the u- and v-faces' solid fractions, the cells' liquid and
 /// carried fluid part, the settling's marks (fluid/displace.rs): 8 + 8 + 8 + 8 + 4 bytes.
 pub const SOLID_BYTES_PER_CELL: f64 = 36.0;
+/// More per cell with free-slip particles (`fluid.particle_surfaces`): the fluid's own
+/// face velocities, the advection's fluid masses between and after the sweeps, the VOF's
+/// fluid-part fluxes and its mid-sweep ψ and 1 − α, 8 bytes each (counted, not measured).
+pub const FREE_SLIP_BYTES_PER_CELL: f64 = 64.0;
 /// The program, its threads' stacks and arenas, rapier and the recording's chunk buffers,
 /// whatever the grid [bytes] (the same measurement: 140 MB of address space).
 pub const BASE_BYTES: f64 = 150.0e6;
@@ -29,7 +33,12 @@ pub fn estimate(scene: &Scene) -> f64 {
         cells
             * (BYTES_PER_CELL
                 + if viscous { VISCOUS_BYTES_PER_CELL } else { 0.0 }
-                + if solids { SOLID_BYTES_PER_CELL } else { 0.0 })
+                + if solids { SOLID_BYTES_PER_CELL } else { 0.0 }
+                + if solids && f.particle_surfaces == Walls::FreeSlip {
+                    FREE_SLIP_BYTES_PER_CELL
+                } else {
+                    0.0
+                })
     });
     // every particle the run can hold: the case file's and all that the feeds draw
     let fed: u64 = scene.feeds.iter().map(|f| f.due(f.stop)).sum();
