@@ -149,6 +149,17 @@ fn fig3_resumes_bit_for_bit_with_the_dem() {
 }
 
 #[test]
+fn fig3_resumes_bit_for_bit_with_free_slip_particles() {
+    // the fluid's own face velocities, which only this mode keeps, are in the checkpoint
+    run_and_resume(
+        &scratch("fig3_free_slip"),
+        "fig3",
+        &["fluid.particle_surfaces=\"free-slip\"", "time.end=0.3"],
+        0.15,
+    );
+}
+
+#[test]
 fn a_fed_filtration_run_resumes_bit_for_bit() {
     // feeds' random streams, the filter's records and particles leaving by the open side
     run_and_resume(&scratch("filter"), "filter_channel", &["time.end=1.5"], 0.7);

@@ -490,8 +490,9 @@ fn grid_momentum_x(f: &sieveflow::fluid::Fluid) -> f64 {
 
 /// A disk (σ = 2000, d = 0.1 m) launched at v₀ = 0.5 m/s in a liquid-filled 1 m box without
 /// gravity, from x = 0.4 m to t = `end` on an n² grid: its speed after the first step, at
-/// `settled` and at `end`, and the momentum identity's worst relative error (below).
-fn launched_disk(n: usize, settled: f64, end: f64, sets: &[&str]) -> [f64; 4] {
+/// `settled` and at `end`, and the momentum identity's worst relative error (below), with
+/// the mixture's momentum and with the fluid's own (`Fluid::fluid_momentum_x`).
+fn launched_disk(n: usize, settled: f64, end: f64, sets: &[&str]) -> [f64; 5] {
     let (sigma, rho, v0) = (2000.0, 1000.0, 0.5);
     let volume = std::f64::consts::PI * 0.05 * 0.05;
     let text = scene(n, 1.0, sigma, [0.4, 0.5], end, "");
@@ -502,7 +503,7 @@ fn launched_disk(n: usize, settled: f64, end: f64, sets: &[&str]) -> [f64; 4] {
     all.extend_from_slice(sets);
     let loaded = common::load_text(&text, &all);
     let mut sim = sieveflow::sim::Simulation::new(loaded.scene);
-    let mut worst_identity: f64 = 0.0;
+    let (mut worst_identity, mut worst_fluid_identity): (f64, f64) = (0.0, 0.0);
     let (mut v_first, mut v_settled) = (None, None);
     while sim.t < end - 1e-12 {
         sim.step().unwrap();
@@ -511,12 +512,23 @@ fn launched_disk(n: usize, settled: f64, end: f64, sets: &[&str]) -> [f64; 4] {
         if sim.t >= settled - 1e-12 {
             v_settled.get_or_insert(vp);
         }
-        let p = grid_momentum_x(sim.fluid.as_ref().unwrap());
-        worst_identity =
-            worst_identity.max((p - (sigma - rho) * volume * vp).abs() / (sigma * volume * v0));
+        let fluid = sim.fluid.as_ref().unwrap();
+        let scale = sigma * volume * v0;
+        let p = grid_momentum_x(fluid);
+        worst_identity = worst_identity.max((p - (sigma - rho) * volume * vp).abs() / scale);
+        let p = fluid.fluid_momentum_x() + sigma * volume * vp;
+        worst_fluid_identity =
+            worst_fluid_identity.max((p - (sigma - rho) * volume * vp).abs() / scale);
     }
     let v_end = sim.bodies.as_ref().unwrap().state(0).vx;
-    [v_first.unwrap(), v_settled.unwrap(), v_end, worst_identity]
+    let ends = [v_first.unwrap(), v_settled.unwrap(), v_end];
+    [
+        ends[0],
+        ends[1],
+        ends[2],
+        worst_identity,
+        worst_fluid_identity,
+    ]
 }
 
 #[test]
@@ -533,7 +545,7 @@ fn momentum_in_a_closed_full_box_is_what_the_walls_allow() {
     let (settled, end) = (0.02, 0.12);
     let mut runs = Vec::new();
     for n in [64, 128, 256] {
-        let [v1, v2, v_end, worst_identity] = launched_disk(n, settled, end, &[]);
+        let [v1, v2, v_end, worst_identity, _] = launched_disk(n, settled, end, &[]);
         let start_err = (v1 - expected_start).abs() / expected_start;
         let settled_err = (v2 - expected_start) / expected_start;
         let coast_loss = (v2 - v_end) / v2;
@@ -574,24 +586,29 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     let expected_start = 2000.0 * 0.5 / (2000.0 + (0.25 + 0.0025) / (0.25 - 0.0025) * 1000.0);
     let mut runs = Vec::new();
     for n in [64, 128, 256] {
-        let [v1, v2, v_end, _] =
+        let [v1, v2, v_end, _, identity] =
             launched_disk(n, settled, end, &["fluid.particle_surfaces=\"free-slip\""]);
         let start = (v1 - expected_start) / expected_start;
         let kept = (v2 - expected_start) / expected_start;
         let loss = (v2 - v_end) / v2;
         eprintln!(
-            "{n}²: first step {v1:.4} m/s ({:+.1} % from theory), at {settled} s {v2:.4} ({:+.1} %), {:.2} % lost from {settled} to {end} s",
+            "{n}²: first step {v1:.4} m/s ({:+.1} % from theory), at {settled} s {v2:.4} ({:+.1} %), {:.2} % lost from {settled} to {end} s, \
+             momentum identity (the fluid's own) off by ≤ {:.3} % of σVv₀",
             100.0 * start,
             100.0 * kept,
-            100.0 * loss
+            100.0 * loss,
+            100.0 * identity
         );
-        runs.push((start, kept, loss));
+        runs.push((start, kept, loss, identity));
     }
     // Measured: the first step 3.9 / 2.4 / 1.3 % above theory (Eq. 4 alone, no rim),
     // the speed at 0.02 s within 0.5 % of it, the loss 3.27 / 1.81 / 0.95 % per 0.1 s
-    // (observed order 0.85, 0.93). Bounds: the measured values with ~20 % margin; start
-    // and loss fall with the grid, the loss by at least a factor 0.65 per halving of h.
-    let falls = |k: fn(&(f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
+    // (observed order 0.85, 0.93); the momentum identity, with the fluid's own velocity,
+    // within 0.126 / 0.033 / 0.023 % of σVv₀ (no-slip: 3.4 / 1.9 / 1.0 % with the
+    // mixture's). Bounds: the measured values with ~20 % margin;
+    // start, loss and identity fall with the grid, the loss by at least a factor 0.65 per
+    // halving of h.
+    let falls = |k: fn(&(f64, f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
     assert!(falls(|r| r.0) && runs[2].0 < 0.016, "first step: {runs:?}");
     assert!(
         runs.iter().all(|r| r.1.abs() < 0.007),
@@ -600,6 +617,10 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     assert!(
         runs.windows(2).all(|w| w[1].2 < 0.65 * w[0].2) && runs[1].2 < 0.022 && runs[2].2 < 0.012,
         "coasting loss: {runs:?}"
+    );
+    assert!(
+        falls(|r| r.3) && runs[1].3 < 4e-4 && runs[2].3 < 3e-4,
+        "momentum identity: {runs:?}"
     );
 }
 

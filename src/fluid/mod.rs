@@ -383,6 +383,27 @@ impl Fluid {
         }
     }
 
+    /// The fluid's x-momentum per unit depth, Σ ρ̄ (1 − α_f) w h² over the interior u-faces
+    /// (ρ̄ the mean of the two cells' fluid density), with w the fluid's own velocity where
+    /// the solids' surfaces slip and the face's where they do not [kg m/s per unit depth].
+    pub fn fluid_momentum_x(&self) -> f64 {
+        let g = self.grid;
+        let w = if self.has_solids && self.slips() {
+            &self.fluid_u
+        } else {
+            &self.u
+        };
+        let mut p = 0.0;
+        for j in 0..g.ny {
+            for i in 1..g.nx {
+                let f = g.u(i, j);
+                let open = 1.0 - self.solid_u.get(f).copied().unwrap_or(0.0);
+                p += 0.5 * (self.rho[g.c(i - 1, j)] + self.rho[g.c(i, j)]) * open * w[f];
+            }
+        }
+        p * g.cell_area()
+    }
+
     pub fn u_faces_mut(&mut self) -> (&mut [f64], &mut [f64]) {
         (&mut self.u, &mut self.v)
     }
