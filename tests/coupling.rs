@@ -521,11 +521,11 @@ fn launched_disk(n: usize, settled: f64, end: f64, sets: &[&str]) -> [f64; 5] {
             worst_fluid_identity.max((p - (sigma - rho) * volume * vp).abs() / scale);
     }
     let v_end = sim.bodies.as_ref().unwrap().state(0).vx;
-    let ends = [v_first.unwrap(), v_settled.unwrap(), v_end];
+    let (v_first, v_settled) = (v_first.unwrap(), v_settled.unwrap());
     [
-        ends[0],
-        ends[1],
-        ends[2],
+        v_first,
+        v_settled,
+        v_end,
         worst_identity,
         worst_fluid_identity,
     ]
