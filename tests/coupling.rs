@@ -133,8 +133,8 @@ fn released_disk_starts_with_the_added_mass_acceleration() {
             slip.iter().zip(&runs).all(|(s, r)| s[0] == r[0]),
             "the first step does not depend on the surface condition"
         );
-        // Measured over 40 steps: 2.3 / 1.0 / 0.5 % below theory (σ = 2000) and 1.7 / 0.7 /
-        // 0.4 % (σ = 500) at 64² / 128² / 256², against 16 / 9 / 4 and 26 / 16 / 7 % no-slip.
+        // Measured over 40 steps: 2.2 / 0.98 / 0.50 % below theory (σ = 2000) and 1.6 / 0.66
+        // / 0.35 % (σ = 500) at 64² / 128² / 256², against 16 / 9 / 4 and 26 / 16 / 7 % no-slip.
         let over_40 = lag(&slip, 2);
         assert!(
             over_40[2].abs() < over_40[1].abs()
@@ -605,9 +605,8 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     // the speed at 0.02 s within 0.5 % of it, the loss 3.27 / 1.81 / 0.95 % per 0.1 s
     // (observed order 0.85, 0.93); the momentum identity, with the fluid's own velocity,
     // within 0.126 / 0.033 / 0.023 % of σVv₀ (no-slip: 3.4 / 1.9 / 1.0 % with the
-    // mixture's). Bounds: the measured values with ~20 % margin;
-    // start, loss and identity fall with the grid, the loss by at least a factor 0.65 per
-    // halving of h.
+    // mixture's). Bounds: the measured values with ~20 % margin; start, loss and identity
+    // fall with the grid, the loss by at least a factor 0.65 per halving of h.
     let falls = |k: fn(&(f64, f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
     assert!(falls(|r| r.0) && runs[2].0 < 0.016, "first step: {runs:?}");
     assert!(
