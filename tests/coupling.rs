@@ -623,6 +623,47 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     );
 }
 
+/// The mean drag coefficient 2F_x/(ρU²d) over t = 0.3–0.5 s of cases/cylinder_inviscid.toml's
+/// fixed cylinder, on an n × n/2 grid, with `particle_surfaces` as given.
+fn inviscid_cylinder_drag(n: usize, surfaces: &str) -> f64 {
+    let cells = format!("fluid.cells=[{n}, {}]", n / 2);
+    let surfaces = format!("fluid.particle_surfaces=\"{surfaces}\"");
+    let loaded = common::load("cylinder_inviscid", &[&cells, &surfaces]);
+    let (_, frames) = common::run(&loaded);
+    let late: Vec<f64> = frames
+        .iter()
+        .filter(|f| f.t >= 0.3 - 1e-9)
+        .map(|f| 2.0 * f.particles[0].fx.unwrap() / (1000.0 * 0.33 * 0.33 * 0.1))
+        .collect();
+    late.iter().sum::<f64>() / late.len() as f64
+}
+
+#[test]
+fn a_fixed_free_slip_cylinder_in_an_inviscid_stream_feels_a_drag_that_vanishes_at_first_order() {
+    // d'Alembert: potential flow past a cylinder exerts no drag, in a channel too. The drag
+    // the scheme gives is its own error: measured C_D 0.691 / 0.373 / 0.196 at 6.4 / 12.8 /
+    // 25.6 cells per diameter (observed order 0.89, 0.93), steady from 0.2 s on. The no-slip
+    // blend in the same inviscid stream grows a wake instead: C_D 1.76 at 12.8 cells per
+    // diameter and rising. Bounds: ~20 % above the measured values; the drag must fall by a
+    // factor of at least 1.7 per halving of h (first order is 2).
+    let drag: Vec<f64> = [64, 128, 256]
+        .iter()
+        .map(|&n| inviscid_cylinder_drag(n, "free-slip"))
+        .collect();
+    let no_slip = inviscid_cylinder_drag(128, "no-slip");
+    eprintln!("C_D at 6.4 / 12.8 / 25.6 cells per diameter: {drag:.4?} (free-slip); {no_slip:.4} at 12.8 (no-slip)");
+    assert!(
+        drag.windows(2).all(|w| w[1] > 0.0 && w[1] < w[0] / 1.7),
+        "free-slip drag should fall at first order: {drag:?}"
+    );
+    assert!(drag[1] < 0.45 && drag[2] < 0.23, "free-slip drag: {drag:?}");
+    assert!(
+        no_slip > 3.0 * drag[1],
+        "no-slip {no_slip} against free-slip {}",
+        drag[1]
+    );
+}
+
 #[test]
 fn liquid_volume_is_conserved_with_two_hundred_disks_carried_into_the_porous_wall() {
     // fig3's dam break and porous wall, its four moving disks replaced by 200 of d = 0.02 m

@@ -122,13 +122,24 @@ impl Displacement {
                 self.offenders.push(c);
             }
         }
+        // Once a search has met every cell without placing all of an excess (a box full
+        // of liquid has no room anywhere), later ones of that sign cannot do better until
+        // one of the other sign makes room (or liquid): they stay in their cells instead of
+        // each searching the whole grid again.
+        let (mut no_room, mut no_liquid) = (false, false);
         for k in 0..self.offenders.len() {
             let c = self.offenders[k];
             let e = excess(liquid[c], 1.0 - solid[c]);
-            if e != 0.0 {
-                liquid[c] -= e;
-                self.touched.push(c);
-                self.place(g, c, e, liquid, solid);
+            if e == 0.0 || (e > 0.0 && no_room) || (e < 0.0 && no_liquid) {
+                continue;
+            }
+            liquid[c] -= e;
+            self.touched.push(c);
+            let placed = self.place(g, c, e, liquid, solid);
+            if e > 0.0 {
+                (no_room, no_liquid) = (!placed, false);
+            } else {
+                (no_room, no_liquid) = (false, !placed);
             }
         }
         // φ = ψ / (1 − α) (= ψ where no solid is: there the sweeps keep them equal)
@@ -204,8 +215,9 @@ impl Displacement {
     }
 
     /// Places the excess `e` (> 0: liquid to add; < 0: liquid to take) taken out of cell
-    /// `from` in the rings of cells around it, nearest first.
-    fn place(&mut self, g: &Grid, from: usize, e: f64, liquid: &mut [f64], solid: &[f64]) {
+    /// `from` in the rings of cells around it, nearest first. False when the rings ran
+    /// out, every cell met, before all of it was placed.
+    fn place(&mut self, g: &Grid, from: usize, e: f64, liquid: &mut [f64], solid: &[f64]) -> bool {
         self.search = self.search.wrapping_add(1);
         if self.search == 0 {
             self.visited.fill(0);
@@ -254,5 +266,6 @@ impl Displacement {
         // What is left is round-off (or, in a box the solids and the liquid overfill, what
         // found no room anywhere): it stays where it was.
         liquid[from] += e.signum() * rest;
+        rest <= SLACK
     }
 }
