@@ -725,9 +725,9 @@ fn cylinder_drag(rim_momentum: bool, end: f64) -> f64 {
 #[test]
 fn a_fixed_cylinder_feels_the_benchmark_drag_with_the_rim_momentum() {
     // Schäfer & Turek (1996), 2D-1 (Re = 20): C_D in [5.57, 5.59]. Measured at 7.8 cells
-    // per diameter (docs/validation.md, "Flow around a cylinder"): 4.14 from Eq. 4 alone,
-    // 6.11 with the rim's momentum, which comes within 1.7 % of the reference at 15.6 and
-    // 31.2 cells per diameter.
+    // per diameter to 2 s (docs/validation.md, "Flow around a cylinder"): 4.20 from Eq. 4
+    // alone, 6.17 with the rim's momentum, which comes within 0.1 % of the reference at 15.6
+    // cells per diameter and 0.8 % at 31.2 (to 6 s).
     let reference = 5.58;
     let alone = cylinder_drag(false, 2.0);
     let with_rim = cylinder_drag(true, 2.0);
