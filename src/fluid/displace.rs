@@ -269,3 +269,42 @@ impl Displacement {
         rest <= SLACK
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_a_box_full_of_liquid_an_excess_goes_where_there_is_room_and_the_rest_stays() {
+        // 16² cells of liquid, no solid: two cells overfull by 1e-11, one elsewhere with
+        // 1e-11 of room. The first excess fills that room; the second finds none anywhere
+        // and stays in its cell. No liquid is created or destroyed.
+        let g = Grid {
+            nx: 16,
+            ny: 16,
+            h: 0.01,
+        };
+        let solid = vec![0.0; g.cells()];
+        let mut liquid = vec![1.0; g.cells()];
+        let (first, second, room) = (g.c(2, 3), g.c(12, 12), g.c(8, 1));
+        liquid[first] += 1e-11;
+        liquid[second] += 1e-11;
+        liquid[room] -= 1e-11;
+        let before: f64 = liquid.iter().sum();
+        let mut phi = liquid.clone();
+        let mut d = Displacement::new(&g);
+        d.settle(&g, &mut liquid, &solid, &mut phi, [&[], &[]]);
+        let after: f64 = liquid.iter().sum();
+        assert!((after - before).abs() < 1e-13, "{before} → {after}");
+        assert!(
+            (liquid[room] - 1.0).abs() < 1e-15,
+            "the room is filled: {}",
+            liquid[room]
+        );
+        let over: Vec<usize> = (0..g.cells())
+            .filter(|&c| liquid[c] > 1.0 + 1e-13)
+            .collect();
+        assert_eq!(over.len(), 1, "one excess placed, one left: {over:?}");
+        assert!((liquid[over[0]] - 1.0 - 1e-11).abs() < 1e-15);
+    }
+}
