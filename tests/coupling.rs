@@ -623,6 +623,12 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     );
 }
 
+/// The drag coefficient 2F_x/(ρU²d) of a frame's first particle, a disk of d = 0.1 m in
+/// liquid of ρ = 1000 kg/m³ at the stream speed `speed` (both cylinder cases).
+fn drag_coefficient(f: &sieveflow::summary::ParticleFrame, speed: f64) -> f64 {
+    2.0 * f.fx.unwrap() / (1000.0 * speed * speed * 0.1)
+}
+
 /// The mean drag coefficient 2F_x/(ρU²d) over t = 0.3–0.5 s of cases/cylinder_inviscid.toml's
 /// fixed cylinder, on an n × n/2 grid, with `particle_surfaces` as given.
 fn inviscid_cylinder_drag(n: usize, surfaces: &str) -> f64 {
@@ -633,7 +639,7 @@ fn inviscid_cylinder_drag(n: usize, surfaces: &str) -> f64 {
     let late: Vec<f64> = frames
         .iter()
         .filter(|f| f.t >= 0.3 - 1e-9)
-        .map(|f| 2.0 * f.particles[0].fx.unwrap() / (1000.0 * 0.33 * 0.33 * 0.1))
+        .map(|f| drag_coefficient(&f.particles[0], 0.33))
         .collect();
     late.iter().sum::<f64>() / late.len() as f64
 }
@@ -719,7 +725,7 @@ fn cylinder_drag(rim_momentum: bool, end: f64) -> f64 {
     let loaded = common::load("cylinder_re20", &["fluid.cells=[172, 32]", &rim, &end]);
     let (_, frames) = common::run(&loaded);
     let f = frames.last().unwrap().particles[0];
-    2.0 * f.fx.unwrap() / (1000.0 * 0.2 * 0.2 * 0.1)
+    drag_coefficient(&f, 0.2)
 }
 
 #[test]
