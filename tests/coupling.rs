@@ -606,7 +606,9 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     // (observed order 0.85, 0.93); the momentum identity, with the fluid's own velocity,
     // within 0.126 / 0.033 / 0.023 % of σVv₀ (no-slip: 3.4 / 1.9 / 1.0 % with the
     // mixture's). Bounds: the measured values with ~20 % margin; start, loss and identity
-    // fall with the grid, the loss by at least a factor 0.65 per halving of h.
+    // fall with the grid, the loss by at least a factor 0.65 per halving of h, and under
+    // d'Alembert's 1 % per 0.1 s at 25.6 cells per diameter: the fraction-weighted boundary
+    // is first order (docs/method.md, "Free-slip particles"), and that is where it gets there.
     let falls = |k: fn(&(f64, f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
     assert!(falls(|r| r.0) && runs[2].0 < 0.016, "first step: {runs:?}");
     assert!(
@@ -614,7 +616,7 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
         "speed at {settled} s: {runs:?}"
     );
     assert!(
-        runs.windows(2).all(|w| w[1].2 < 0.65 * w[0].2) && runs[1].2 < 0.022 && runs[2].2 < 0.012,
+        runs.windows(2).all(|w| w[1].2 < 0.65 * w[0].2) && runs[1].2 < 0.022 && runs[2].2 < 0.010,
         "coasting loss: {runs:?}"
     );
     assert!(
@@ -668,6 +670,48 @@ fn a_fixed_free_slip_cylinder_in_an_inviscid_stream_feels_a_drag_that_vanishes_a
         "no-slip {no_slip} against free-slip {}",
         drag[1]
     );
+}
+
+#[test]
+fn a_disk_carried_by_an_inviscid_stream_keeps_its_speed() {
+    // The same channel and stream, the cylinder set free and moving with the stream from
+    // x = 0.3 m: with no speed relative to the liquid it feels no force, and nothing in the
+    // scheme brakes it while it crosses the grid (21 cells at 128² by 0.5 s) and its cut
+    // cells change every step. The drag of the two tests above acts on a disk's speed
+    // relative to the liquid, not on its speed over the grid. Measured: the velocity stays
+    // within 1.1e-12 m/s of the stream's at 64² and 128², either surface, σ = 2000 kg/m³
+    // (σ = 1000 the same); the bound, 1e-10 m/s, is round-off over the run's steps.
+    for surfaces in ["free-slip", "no-slip"] {
+        for n in [64, 128] {
+            let sets = [
+                format!("fluid.cells=[{n}, {}]", n / 2),
+                format!("fluid.particle_surfaces=\"{surfaces}\""),
+                "particles[0].kind=\"moving\"".into(),
+                "moving.diameter=0.1".into(),
+                "moving.density=2000.0".into(),
+                "particles[0].center=[0.3, 0.25]".into(),
+                "particles[0].velocity=[0.33, 0.0]".into(),
+            ];
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let (_, frames) = common::run(&common::load("cylinder_inviscid", &sets));
+            let worst = frames
+                .iter()
+                .map(|f| {
+                    let p = &f.particles[0];
+                    (p.vx - 0.33).abs().max(p.vy.abs())
+                })
+                .fold(0.0, f64::max);
+            let end = frames.last().unwrap().particles[0].x;
+            eprintln!(
+                "{surfaces}, {n}²: speed off the stream's by ≤ {worst:.1e} m/s, at x = {end:.4} m by 0.5 s"
+            );
+            assert!(worst < 1e-10, "{surfaces}, {n}²: off by {worst:e} m/s");
+            assert!(
+                (end - (0.3 + 0.33 * 0.5)).abs() < 1e-9,
+                "{surfaces}, {n}²: x = {end}"
+            );
+        }
+    }
 }
 
 #[test]
