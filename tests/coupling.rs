@@ -677,8 +677,8 @@ fn a_disk_carried_by_an_inviscid_stream_keeps_its_speed() {
     // The same channel and stream, the cylinder set free and moving with the stream from
     // x = 0.3 m: with no speed relative to the liquid it feels no force, and nothing in the
     // scheme brakes it while it crosses the grid (21 cells at 128² by 0.5 s) and its cut
-    // cells change every step. The drag of the two tests above acts on a disk's speed
-    // relative to the liquid, not on its speed over the grid. Measured: the velocity stays
+    // cells change every step. The drag of the two tests above comes with a disk's speed
+    // relative to the liquid, not with its speed over the grid. Measured: the velocity stays
     // within 1.1e-12 m/s of the stream's at 64² and 128², either surface, σ = 2000 kg/m³
     // (σ = 1000 the same); the bound, 1e-10 m/s, is round-off over the run's steps.
     for surfaces in ["free-slip", "no-slip"] {
