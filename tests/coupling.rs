@@ -607,8 +607,8 @@ fn a_free_slip_disk_coasts_in_inviscid_liquid() {
     // within 0.126 / 0.033 / 0.023 % of σVv₀ (no-slip: 3.4 / 1.9 / 1.0 % with the
     // mixture's). Bounds: the measured values with ~20 % margin; start, loss and identity
     // fall with the grid, the loss by at least a factor 0.65 per halving of h, and under
-    // d'Alembert's 1 % per 0.1 s at 25.6 cells per diameter: the fraction-weighted boundary
-    // is first order (docs/method.md, "Free-slip particles"), and that is where it gets there.
+    // 1 % per 0.1 s at 25.6 cells per diameter: the fraction-weighted boundary is first
+    // order (docs/method.md, "Free-slip particles"), and that is the grid where it meets 1 %.
     let falls = |k: fn(&(f64, f64, f64, f64)) -> f64| runs.windows(2).all(|w| k(&w[1]) < k(&w[0]));
     assert!(falls(|r| r.0) && runs[2].0 < 0.016, "first step: {runs:?}");
     assert!(
