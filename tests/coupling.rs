@@ -631,13 +631,20 @@ fn drag_coefficient(f: &sieveflow::summary::ParticleFrame, speed: f64) -> f64 {
     2.0 * f.fx.unwrap() / (1000.0 * speed * speed * 0.1)
 }
 
+/// The frames of cases/cylinder_inviscid.toml on an n × n/2 grid, with `particle_surfaces`
+/// as given and the further `sets`.
+fn inviscid_channel(n: usize, surfaces: &str, sets: &[&str]) -> Vec<sieveflow::summary::Frame> {
+    let cells = format!("fluid.cells=[{n}, {}]", n / 2);
+    let surfaces = format!("fluid.particle_surfaces=\"{surfaces}\"");
+    let mut all = vec![cells.as_str(), surfaces.as_str()];
+    all.extend_from_slice(sets);
+    common::run(&common::load("cylinder_inviscid", &all)).1
+}
+
 /// The mean drag coefficient 2F_x/(ρU²d) over t = 0.3–0.5 s of cases/cylinder_inviscid.toml's
 /// fixed cylinder, on an n × n/2 grid, with `particle_surfaces` as given.
 fn inviscid_cylinder_drag(n: usize, surfaces: &str) -> f64 {
-    let cells = format!("fluid.cells=[{n}, {}]", n / 2);
-    let surfaces = format!("fluid.particle_surfaces=\"{surfaces}\"");
-    let loaded = common::load("cylinder_inviscid", &[&cells, &surfaces]);
-    let (_, frames) = common::run(&loaded);
+    let frames = inviscid_channel(n, surfaces, &[]);
     let late: Vec<f64> = frames
         .iter()
         .filter(|f| f.t >= 0.3 - 1e-9)
@@ -683,17 +690,14 @@ fn a_disk_carried_by_an_inviscid_stream_keeps_its_speed() {
     // (σ = 1000 the same); the bound, 1e-10 m/s, is round-off over the run's steps.
     for surfaces in ["free-slip", "no-slip"] {
         for n in [64, 128] {
-            let sets = [
-                format!("fluid.cells=[{n}, {}]", n / 2),
-                format!("fluid.particle_surfaces=\"{surfaces}\""),
-                "particles[0].kind=\"moving\"".into(),
-                "moving.diameter=0.1".into(),
-                "moving.density=2000.0".into(),
-                "particles[0].center=[0.3, 0.25]".into(),
-                "particles[0].velocity=[0.33, 0.0]".into(),
+            let set_free = [
+                "particles[0].kind=\"moving\"",
+                "moving.diameter=0.1",
+                "moving.density=2000.0",
+                "particles[0].center=[0.3, 0.25]",
+                "particles[0].velocity=[0.33, 0.0]",
             ];
-            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-            let (_, frames) = common::run(&common::load("cylinder_inviscid", &sets));
+            let frames = inviscid_channel(n, surfaces, &set_free);
             let worst = frames
                 .iter()
                 .map(|f| {
