@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 pub const MAGIC: [u8; 8] = *b"SFCKPT\r\n";
 /// The layout of [`Checkpoint`] and of everything in it. Any change to a serialized type
 /// (a field added, removed or reordered, in this crate or in rapier) needs a new number.
-pub const FORMAT: u32 = 6;
+pub const FORMAT: u32 = 7;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 /// What a checkpoint holds: `S` is `&Simulation` when written and `Simulation` when read.

@@ -13,7 +13,7 @@
 use crate::fluid::Fluid;
 use crate::particles::Particles;
 use crate::scene::{Filter, Kind};
-use crate::summary::{Cake, Displacement, FiltrationFrame, GradeBin, LeftBySide};
+use crate::summary::{Beyond, Cake, D50Bound, Displacement, FiltrationFrame, GradeBin, LeftBySide};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -151,6 +151,7 @@ impl Tracker {
             capture_efficiency: (captured + passed > 0)
                 .then(|| captured as f64 / (captured + passed) as f64),
             d50: d50(&bins),
+            d50_bound: d50_bound(&bins),
             grade_efficiency: bins,
             liquid_flux: fluid.map(|f| liquid_flux(f, self.filter.x)),
             pressure_drop: fluid.and_then(|f| self.pressure_drop(f)),
@@ -241,19 +242,45 @@ fn cake_members(store: &Particles) -> Vec<bool> {
     member
 }
 
+/// (bin centre, efficiency) of the bins that some particles reached.
+fn efficiency_points(bins: &[GradeBin]) -> Vec<(f64, f64)> {
+    bins.iter()
+        .filter_map(|b| b.efficiency.map(|e| (0.5 * (b.d_min + b.d_max), e)))
+        .collect()
+}
+
 /// Where the grade efficiency first rises through ½, linear between the centres of the
 /// bins that some particles reached (the first such bin's centre if it holds exactly ½).
 fn d50(bins: &[GradeBin]) -> Option<f64> {
-    let points: Vec<(f64, f64)> = bins
-        .iter()
-        .filter_map(|b| b.efficiency.map(|e| (0.5 * (b.d_min + b.d_max), e)))
-        .collect();
+    let points = efficiency_points(bins);
     if let Some(&(d, 0.5)) = points.first() {
         return Some(d);
     }
     points.windows(2).find_map(|w| {
         let ((d0, e0), (d1, e1)) = (w[0], w[1]);
         (e0 < 0.5 && e1 >= 0.5).then(|| d0 + (d1 - d0) * (0.5 - e0) / (e1 - e0))
+    })
+}
+
+/// The side d50 lies on when [`d50`] finds no rise through ½: with the first reached
+/// bin above ½ it is below that bin's centre; otherwise every reached bin is under ½ (a
+/// bin at or above ½ after one under it would be a rise) and it is above the last centre.
+fn d50_bound(bins: &[GradeBin]) -> Option<D50Bound> {
+    if d50(bins).is_some() {
+        return None;
+    }
+    let points = efficiency_points(bins);
+    let (&(first, e_first), &(last, _)) = (points.first()?, points.last()?);
+    Some(if e_first > 0.5 {
+        D50Bound {
+            relation: Beyond::Below,
+            diameter: first,
+        }
+    } else {
+        D50Bound {
+            relation: Beyond::Above,
+            diameter: last,
+        }
     })
 }
 
@@ -315,4 +342,55 @@ fn band_mean(fluid: &Fluid, x0: f64, x1: f64) -> Option<f64> {
         }
     }
     (n > 0).then(|| sum / n as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bins 2–4, 4–6, 6–8 mm with (reached, captured) each.
+    fn bins(counts: [(usize, usize); 3]) -> Vec<GradeBin> {
+        counts
+            .iter()
+            .enumerate()
+            .map(|(k, &(reached, captured))| GradeBin {
+                d_min: 0.002 * (k + 1) as f64,
+                d_max: 0.002 * (k + 2) as f64,
+                reached,
+                captured,
+                efficiency: (reached > 0).then(|| captured as f64 / reached as f64),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn d50_is_interpolated_between_centres_or_bounded_by_the_sizes_that_reached() {
+        // 0.25 at 3 mm, 0.75 at 5 mm: ½ halfway, at 4 mm; no bound.
+        let rising = bins([(4, 1), (4, 3), (0, 0)]);
+        assert!((d50(&rising).unwrap() - 0.004).abs() < 1e-15);
+        assert_eq!(d50_bound(&rising), None);
+        // Every size that reached held more than half the time: below the first centre.
+        let all_held = bins([(0, 0), (4, 3), (2, 2)]);
+        assert_eq!(d50(&all_held), None);
+        assert_eq!(
+            d50_bound(&all_held),
+            Some(D50Bound {
+                relation: Beyond::Below,
+                diameter: 0.005
+            })
+        );
+        // Every size passed more than half the time: above the last centre.
+        let all_passed = bins([(4, 0), (4, 1), (0, 0)]);
+        assert_eq!(d50(&all_passed), None);
+        assert_eq!(
+            d50_bound(&all_passed),
+            Some(D50Bound {
+                relation: Beyond::Above,
+                diameter: 0.005
+            })
+        );
+        // Nothing reached: neither.
+        let none = bins([(0, 0); 3]);
+        assert_eq!((d50(&none), d50_bound(&none)), (None, None));
+    }
 }

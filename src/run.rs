@@ -383,9 +383,13 @@ fn drive(
         retention: sim.retention(),
         particles_left: sim.particles_left(),
         filtration: sim.filtration(),
+        contact_overlap: sim.contact_overlap(),
         resumed_at,
         frames: collector.frames,
     };
+    if let Some(o) = summary.contact_overlap.filter(|o| o.exceeded) {
+        eprintln!("{}", o.warning());
+    }
     recorder
         .set_outcome(&Outcome {
             status: summary.status.clone(),

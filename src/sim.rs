@@ -1,6 +1,6 @@
 //! The simulation: owns the parts and advances them in the order of one coupled step.
 
-use crate::contact::Bodies;
+use crate::contact::{Bodies, Overlap};
 use crate::coupling::Coupling;
 use crate::feed::Feeder;
 use crate::filtration::Tracker;
@@ -8,7 +8,8 @@ use crate::fluid::Fluid;
 use crate::output::{FrameSink, View};
 use crate::scene::{Kind, Particle, Scene, Side, SPEED_LIMIT};
 use crate::summary::{
-    Filtration, FiltrationFrame, Frame, LeftBySide, ParticleFrame, ParticleInfo, Retention,
+    ContactOverlap, Filtration, FiltrationFrame, Frame, LeftBySide, ParticleFrame, ParticleInfo,
+    Retention,
 };
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -17,6 +18,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// and a multiple of the checkpoint interval computed another way may differ in the last
 /// bits (3 × 0.1 is not 30 × 0.01).
 pub const PAUSE_TOLERANCE: f64 = 1e-12;
+
+/// The largest disk–disk overlap a run may show without a warning, as a fraction of the
+/// smaller radius: a disk 5 % wider than a gap passes it at an overlap of 0.048 of its
+/// radius with each neighbour, so beyond this bound the sieving is no longer geometric.
+pub const OVERLAP_BOUND: f64 = 0.05;
 
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +63,10 @@ pub struct Simulation {
     feeder: Option<Feeder>,
     /// The filter's judge (`None` without a filter).
     filter: Option<Tracker>,
+    /// The deepest disk–disk overlap after any step so far, and the time of the deepest
+    /// fraction of a radius.
+    deepest_overlap: Overlap,
+    deepest_overlap_at: f64,
 }
 
 impl Simulation {
@@ -88,6 +98,8 @@ impl Simulation {
                 .filter
                 .clone()
                 .map(|f| Tracker::new(f, scene.particles.len())),
+            deepest_overlap: Overlap::default(),
+            deepest_overlap_at: 0.0,
             scene,
         }
     }
@@ -238,6 +250,13 @@ impl Simulation {
         self.last_dt = dt;
         if let (Some(filter), Some(bodies)) = (&mut self.filter, &self.bodies) {
             filter.observe(&bodies.particles); // before the particles that left are removed
+        }
+        if let Some(bodies) = &self.bodies {
+            let now = bodies.deepest_overlap();
+            if now.fraction > self.deepest_overlap.fraction {
+                self.deepest_overlap_at = self.t;
+            }
+            self.deepest_overlap = self.deepest_overlap.max(now);
         }
         self.check()?;
         self.feed();
@@ -394,6 +413,20 @@ impl Simulation {
             outlet_x: f.outlet_x,
             band: f.band,
             at_end: self.filtration_now()?,
+        })
+    }
+
+    /// The deepest disk–disk overlap over the run so far (`None` without particles), with
+    /// the time of its deepest fraction and the bound it is judged against.
+    pub fn contact_overlap(&self) -> Option<ContactOverlap> {
+        self.bodies.as_ref()?;
+        let o = self.deepest_overlap;
+        Some(ContactOverlap {
+            depth: o.depth,
+            fraction: o.fraction,
+            at: self.deepest_overlap_at,
+            bound: OVERLAP_BOUND,
+            exceeded: o.fraction > OVERLAP_BOUND,
         })
     }
 

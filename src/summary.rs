@@ -113,8 +113,13 @@ pub struct FiltrationFrame {
     pub capture_efficiency: Option<f64>,
     pub grade_efficiency: Vec<GradeBin>,
     /// Where the grade efficiency first rises through ½, interpolated between bin centres
-    /// [m]; absent when it never does.
+    /// [m]; absent when it never does (then `d50_bound` says on which side it lies).
     pub d50: Option<f64>,
+    /// When `d50` is absent but particles reached the filter: d50 lies below the first
+    /// centre of a bin they reached (every size held more than half the time) or above the
+    /// last (every size held less than half the time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d50_bound: Option<D50Bound>,
     /// Liquid through the filter plane, downstream positive [m² s⁻¹ per unit depth].
     pub liquid_flux: Option<f64>,
     /// Mean piezometric pressure p − ρ_l g·x upstream minus downstream [Pa]; absent when
@@ -123,6 +128,21 @@ pub struct FiltrationFrame {
     pub cake: Cake,
     /// The trapping particles' distance from their anchors [m].
     pub trapping_displacement: Displacement,
+}
+
+/// A cut size beyond the sizes that reached the filter: d50 < `diameter` (`below`) or
+/// d50 > `diameter` (`above`) [m].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct D50Bound {
+    pub relation: Beyond,
+    pub diameter: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Beyond {
+    Below,
+    Above,
 }
 
 /// One size bin of the grade efficiency.
@@ -197,11 +217,46 @@ pub struct Summary {
     /// Present when the case has feeds or a `[filter]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub filtration: Option<Filtration>,
+    /// The deepest overlap of two disks over the run (present with particles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_overlap: Option<ContactOverlap>,
     /// The simulated time this run was resumed at from a checkpoint (`--resume`); the
     /// frames before it are the checkpointed run's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resumed_at: Option<f64>,
     pub frames: Vec<Frame>,
+}
+
+/// The deepest overlap of two disks after any step of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactOverlap {
+    /// The largest overlap depth [m].
+    pub depth: f64,
+    /// The largest overlap as a fraction of the pair's smaller radius.
+    pub fraction: f64,
+    /// When that fraction was reached [s].
+    pub at: f64,
+    /// The fraction above which the run warns (`sim::OVERLAP_BOUND`).
+    pub bound: f64,
+    /// fraction > bound: the contacts let disks sink into each other more than sieving
+    /// by geometry allows (stderr said so).
+    pub exceeded: bool,
+}
+
+impl ContactOverlap {
+    /// The line stderr shows when the bound is exceeded.
+    pub fn warning(&self) -> String {
+        format!(
+            "warning: two disks overlapped by {:.3} mm ({:.1} % of the smaller radius, \
+             bound {:.0} %) at t = {:.4} s: the contacts are too soft for the load, so a disk \
+             may pass a gap narrower than itself (raise solver.rapier_contact_frequency, or use \
+             contact.model = \"dem\")",
+            self.depth * 1e3,
+            100.0 * self.fraction,
+            100.0 * self.bound,
+            self.at
+        )
+    }
 }
 
 impl Summary {

@@ -45,8 +45,6 @@ stiffness = {stiffness:e}
 damping_ratio = 0.7071068
 rest_length = 0.0
 initial_sag = {sag}
-[solver]
-rapier_contact_frequency = 300.0
 {feeds}
 "#,
         sag = density != 1000.0,

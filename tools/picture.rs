@@ -1019,6 +1019,9 @@ struct FilterRun {
     grade: Option<Vec<SizeBin>>,
     /// At the end of the run [m].
     d50: Option<f64>,
+    /// When d50 lies beyond the sizes that reached the filter: "below" or "above", and the
+    /// size [m] (the summary's `d50_bound`).
+    d50_bound: Option<(String, f64)>,
     capture_efficiency: Option<f64>,
     frames: Vec<FilterPoint>,
 }
@@ -1089,6 +1092,12 @@ fn filter_from_summary(path: &Path) -> Result<FilterRun> {
             .to_string(),
         grade: Some(grade),
         d50: num(f, "d50"),
+        d50_bound: f.get("d50_bound").and_then(|b| {
+            Some((
+                b.get("relation")?.as_str()?.to_string(),
+                b.get("diameter")?.as_f64()?,
+            ))
+        }),
         capture_efficiency: num(f, "capture_efficiency"),
         frames,
     })
@@ -1124,6 +1133,7 @@ fn filter_from_recordings(paths: &[PathBuf]) -> Result<FilterRun> {
         title: rec.scene.title.clone(),
         grade: None,
         d50: last.and_then(|(_, m)| m.d50),
+        d50_bound: None,
         capture_efficiency: last.and_then(|(_, m)| m.capture_efficiency),
         frames,
     })
@@ -1245,6 +1255,12 @@ fn draw_grade(area: &Area, run: &FilterRun, t_end: f64) -> DrawResult {
         }
         if let Some(d) = run.d50 {
             lines.push(format!("d50 at the end: {:.2} mm", 1e3 * d));
+        } else if let Some((relation, d)) = &run.d50_bound {
+            let held = if relation == "below" { "more" } else { "less" };
+            lines.push(format!(
+                "d50 at the end: {relation} {:.2} mm (every size that reached the filter held {held} than half the time)",
+                1e3 * d
+            ));
         }
         lines
     };

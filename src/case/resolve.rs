@@ -150,10 +150,21 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
                 schema::SpringIntegrator::RapierJoint => SpringIntegrator::RapierJoint,
             },
             substeps: file.solver.rapier_substeps,
-            contact_frequency: file
-                .solver
-                .rapier_contact_frequency
-                .unwrap_or_else(crate::contact::rapier::default_contact_frequency),
+            contact_frequency: match file.solver.rapier_contact_frequency {
+                Some(f) => f,
+                None => {
+                    let mut all = particles.clone();
+                    all.extend(super::feeds::extreme_particles(&feeds));
+                    let lightest = all
+                        .iter()
+                        .map(|p| p.density * std::f64::consts::FRAC_PI_4 * p.diameter.powi(2))
+                        .fold(f64::INFINITY, f64::min);
+                    crate::contact::rapier::contact_frequency_for_load(
+                        reference_load(size, gravity, fluid.as_ref(), &all),
+                        lightest,
+                    )
+                }
+            },
         }),
         schema::ContactModel::Dem => {
             // The rule is set by every disk the run can hold, fed ones too.
@@ -181,6 +192,42 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
         feeds,
         filter,
     })
+}
+
+/// The pressure that can press a disk into a gap [Pa]: the deepest hydrostatic head the
+/// box holds along g, in the densest of liquid and particles (a filter cannot lose more
+/// than the head upstream of it; a pile weighs at most its solid's head), plus the
+/// inflow's dynamic pressure ρ_l U².
+fn reference_load(
+    size: [f64; 2],
+    g: [f64; 2],
+    fluid: Option<&FluidParams>,
+    particles: &[Particle],
+) -> f64 {
+    let g_norm = g[0].hypot(g[1]);
+    let head = if g_norm > 0.0 {
+        (g[0].abs() * size[0] + g[1].abs() * size[1]) / g_norm
+    } else {
+        0.0
+    };
+    let densest_solid = particles.iter().map(|p| p.density).fold(0.0, f64::max);
+    let (liquid, inflow) = match fluid {
+        Some(f) => {
+            let fastest = f
+                .boundaries
+                .iter()
+                .map(|b| match b {
+                    SideCondition::Inflow {
+                        velocity, profile, ..
+                    } => velocity.abs() * profile.peak(),
+                    _ => 0.0,
+                })
+                .fold(0.0, f64::max);
+            (f.liquid.density, fastest)
+        }
+        None => (0.0, 0.0),
+    };
+    liquid.max(densest_solid) * g_norm * head + liquid * inflow * inflow
 }
 
 /// Most DEM sub-steps allowed per time step (`time.max_dt`).

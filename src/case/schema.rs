@@ -273,9 +273,9 @@ pub struct SolverSpec {
     /// rapier's `num_solver_iterations` (TGS substeps per step).
     #[serde(default = "default_rapier_substeps")]
     pub rapier_substeps: usize,
-    /// rapier's contact natural frequency [Hz] between two disks (`contact_softness`;
-    /// rapier's default 30 Hz when absent). Static overlap under a load F is
-    /// F/(m_eff (2π f)²): 0.55 mm per disk weight at 30 Hz, whatever the disk size.
+    /// rapier's contact natural frequency [Hz] between two disks (`contact_softness`).
+    /// Static overlap under a load F is F/(m_eff (2π f)²). When absent, chosen from the
+    /// case's reference load (`case::resolve`), never below rapier's 30 Hz.
     #[serde(default)]
     pub rapier_contact_frequency: Option<f64>,
     /// Add to Eq. 4 the momentum the rigid-velocity blend takes from the liquid in the cut
@@ -285,8 +285,10 @@ pub struct SolverSpec {
     pub rim_momentum: bool,
 }
 
+/// Eight: a disk wedged between two trapping disks converges its three contacts in eight
+/// TGS substeps, not in four (docs/validation.md, "Sieving at the defaults").
 fn default_rapier_substeps() -> usize {
-    4
+    8
 }
 
 fn default_rim_momentum() -> bool {

@@ -64,7 +64,7 @@
 //! meeting head-on, each at V, overlap by at most √2 ε d. The case sets these
 //! (`case::resolve`); [`sub_step`] gives h.
 
-use super::{Contact, Engine, Partner, WALL_NORMALS};
+use super::{Contact, Engine, Overlap, Partner, WALL_NORMALS};
 use crate::particles::{BodyState, Particles, StateMut};
 use crate::scene::DemParams;
 use serde::{Deserialize, Serialize};
@@ -471,6 +471,18 @@ impl Engine for Dem {
 
     fn contacts(&self, _particles: &Particles) -> Vec<Contact> {
         self.contacts.clone()
+    }
+
+    /// Over the contacts of the last sub-step.
+    fn deepest_overlap(&self, particles: &Particles) -> Overlap {
+        let mut deepest = Overlap::default();
+        for c in &self.contacts {
+            if let Partner::Disk(j) = c.other {
+                let r_small = particles.props(c.i).radius.min(particles.props(j).radius);
+                deepest.include(c.overlap, r_small);
+            }
+        }
+        deepest
     }
 
     /// A new disk: no force or history yet; a larger radius rebuilds the search grid and a

@@ -37,6 +37,33 @@ pub struct Contact {
     pub tangential_force: f64,
 }
 
+/// The deepest overlap of two disks: the largest depth [m] and, over the same pairs, the
+/// largest depth as a fraction of the pair's smaller radius (a disk squeezed through a gap
+/// narrower than itself shows here first). Both 0 while no two disks overlap.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Overlap {
+    pub depth: f64,
+    pub fraction: f64,
+}
+
+impl Overlap {
+    /// Takes in a pair overlapping by `depth` whose smaller radius is `r_small`.
+    pub fn include(&mut self, depth: f64, r_small: f64) {
+        if depth > 0.0 {
+            self.depth = self.depth.max(depth);
+            self.fraction = self.fraction.max(depth / r_small);
+        }
+    }
+
+    /// The deeper of the two, field by field.
+    pub fn max(self, other: Overlap) -> Overlap {
+        Overlap {
+            depth: self.depth.max(other.depth),
+            fraction: self.fraction.max(other.fraction),
+        }
+    }
+}
+
 /// A contact model. It keeps only its own contact state; the disks are the store's. Send:
 /// a run steps on a thread of its own pool (src/par.rs).
 pub trait Engine: Send {
@@ -45,6 +72,9 @@ pub trait Engine: Send {
     fn advance(&mut self, particles: &mut Particles, gravity: [f64; 2], dt: f64);
     /// The active contacts after the last step.
     fn contacts(&self, particles: &Particles) -> Vec<Contact>;
+    /// The deepest disk–disk overlap after the last step, over the pairs the model has in
+    /// contact or about to be; allocates nothing (it runs every step).
+    fn deepest_overlap(&self, particles: &Particles) -> Overlap;
     /// The store's last slot is a new disk.
     fn inserted(&mut self, particles: &Particles);
     /// The disk in `slot` is about to leave the store.
@@ -167,6 +197,11 @@ impl Bodies {
 
     pub fn contacts(&self) -> Vec<Contact> {
         self.model.engine_ref().contacts(&self.particles)
+    }
+
+    /// The deepest disk–disk overlap now.
+    pub fn deepest_overlap(&self) -> Overlap {
+        self.model.engine_ref().deepest_overlap(&self.particles)
     }
 
     /// The velocity (v_x, v_y, ω) the disk in `slot` would have at the end of a step `dt`

@@ -10,7 +10,7 @@
 //! and forces are rapier's own (first order). After the step the store takes the bodies'
 //! state back.
 
-use super::{overlap, Contact, Engine, Partner};
+use super::{overlap, Contact, Engine, Overlap, Partner};
 use crate::particles::{BodyState, Particles};
 use crate::scene::{ContactParams, RapierParams, SpringIntegrator, SPEED_LIMIT};
 use rapier2d_f64::prelude::*;
@@ -21,6 +21,26 @@ pub fn default_contact_frequency() -> f64 {
     IntegrationParameters::default()
         .contact_softness
         .natural_frequency
+}
+
+/// The static overlap, as a fraction of a disk's diameter, the default contact frequency
+/// allows the lightest disk under the case's reference load (docs/validation.md, "Sieving
+/// at the defaults"). A disk 5 % wider than a gap passes at an overlap of 2.4 % of its
+/// diameter with each neighbour; the wedge multiplies the load on its two contacts as it
+/// sinks into the gap, and an impact overshoots the static overlap, hence a tenth of that.
+pub const LOAD_OVERLAP: f64 = 0.002;
+
+/// The contact frequency [Hz] at which a disk of mass `mass` per unit depth, pressed by a
+/// pressure `pressure` across its diameter d (a force p d per unit depth), overlaps by at
+/// most [`LOAD_OVERLAP`] d: p d / (m ω²) = ε d, so f = √(p/(ε m))/(2π); never below
+/// rapier's own [`default_contact_frequency`].
+pub fn contact_frequency_for_load(pressure: f64, mass: f64) -> f64 {
+    let f = (pressure / (LOAD_OVERLAP * mass)).sqrt() / (2.0 * std::f64::consts::PI);
+    if f.is_finite() {
+        f.max(default_contact_frequency())
+    } else {
+        default_contact_frequency()
+    }
 }
 
 /// rapier collider user data of the walls: `WALL_TAG + k`, k as in [`Partner::Wall`];
@@ -98,6 +118,9 @@ impl Rapier {
         // Its contacts are soft constraints, a spring k = m_eff (2π f)² (docs/validation.md,
         // "Contact models"): the static overlap under a load F is F/(m_eff (2π f)²).
         ip.contact_softness.natural_frequency = params.contact_frequency;
+        // Contacts with the walls twice as stiff, in rapier's own proportion (60 Hz against
+        // 30): a disk pressed between a trapping disk and the floor must not sink into it.
+        ip.static_contact_softness.natural_frequency = 2.0 * params.contact_frequency;
 
         let (e, mu) = (contact.restitution, contact.friction);
         for c in wall_colliders(size, walls, e, mu) {
@@ -126,6 +149,10 @@ impl Rapier {
             .linvel(Vector::new(s.vx, s.vy))
             .can_sleep(false) // a sleeping body ignores forces; the surge must move it
             .ccd_enabled(true)
+            // Speculative contacts as far as the disks close in one step: rapier's own
+            // prediction (2 % of the smallest disk) misses a contact that begins within the
+            // step, which then starts as an overlap as deep as the step's travel.
+            .soft_ccd_prediction(p.radius)
             .build();
         let handle = w.bodies.insert(body);
         let collider = ColliderBuilder::ball(p.radius)
@@ -270,6 +297,23 @@ impl Engine for Rapier {
             }
         }
         out
+    }
+
+    /// Over the narrow phase's pairs of two disks, from their positions.
+    fn deepest_overlap(&self, particles: &Particles) -> Overlap {
+        let world = &self.world;
+        let slot = |c: ColliderHandle| {
+            let u = world.colliders.get(c)?.user_data;
+            (u < WALL_TAG).then(|| particles.slot_of(u as usize))?
+        };
+        let mut deepest = Overlap::default();
+        for pair in world.contact_pairs() {
+            if let (Some(i), Some(j)) = (slot(pair.collider1), slot(pair.collider2)) {
+                let r_small = particles.props(i).radius.min(particles.props(j).radius);
+                deepest.include(overlap(particles, self.size, i, Partner::Disk(j)), r_small);
+            }
+        }
+        deepest
     }
 
     fn inserted(&mut self, particles: &Particles) {
