@@ -591,6 +591,7 @@ fn oblique_impact(model: Model, e: f64, mu: f64, theta: f64, dt: f64) -> [f64; 3
 fn oblique_impact_with_friction() {
     let (e, mu) = (0.98, 0.092);
     println!("oblique impact, V = {V3} m/s, e = {e}, mu = {mu}: v_t'/V_t, w'R/V_t, rebound angle [deg], e_t = -u'/u0 (theory)");
+    let mut failed = Vec::new();
     for deg in [
         5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0,
     ] {
@@ -608,16 +609,18 @@ fn oblique_impact_with_friction() {
             }
             if let Some((tvt, tw)) = th {
                 line += &format!(" ({tvt:.3} {tw:+.3})");
-                assert!(
-                    (vt - tvt).abs() < 0.02 && (w - tw).abs() < 0.02,
-                    "{} at {deg}°: ({vt}, {w}) against ({tvt}, {tw})",
-                    name(model)
-                );
+                if (vt - tvt).abs() >= 0.02 || (w - tw).abs() >= 0.02 {
+                    failed.push(format!(
+                        "{} at {deg}°: ({vt}, {w}) against ({tvt}, {tw})",
+                        name(model)
+                    ));
+                }
             }
             assert!((vn - e).abs() < 0.01, "{} normal rebound {vn}", name(model));
         }
         println!("{line}");
     }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -764,6 +767,12 @@ fn stack_at_rest() {
 /// the bottom disks apart a little every step: at dt = 1e-3 s the three-disk pile
 /// spreads by ≈ 0.12 d per second (φ: 30° → 38° at 2 s) — reported, not asserted; at
 /// dt = 1e-4 s it stops after ≈ 0.008 d.
+///
+/// rapier is run at its own 30 Hz contacts and 4 substeps. At the defaults sieving needs
+/// (a contact frequency from the case's load, ≈ 400 Hz in this box, and 8 substeps) the
+/// three-disk pile at dt = 1e-3 s creeps 7.8e-2 d between 1 s and 2 s, and its forces are
+/// off the statics by up to 0.11 m g (docs/validation.md, "Sieving at the defaults"):
+/// the DEM is the model for piles at rest.
 #[test]
 fn piles_at_rest() {
     let (d, rho, g, mu) = (0.01, 2500.0, 9.81, 0.5);
@@ -789,11 +798,15 @@ fn piles_at_rest() {
             (Model::Rapier, true),
             (Model::Dem, false),
         ] {
+            // rapier at its own 30 Hz and 4 substeps: the stiffer default a sieve needs
+            // (case::resolve) makes this dry pile creep faster (above)
+            let pinned = "[solver]\nrapier_contact_frequency = 30.0\nrapier_substeps = 4";
             let (extra, label) = match (model, joint) {
                 (Model::Rapier, true) => (
-                    "[solver]\nspring = \"rapier-joint\"".to_string(),
+                    format!("{pinned}\nspring = \"rapier-joint\""),
                     "rapier (own gravity)".to_string(),
                 ),
+                (Model::Rapier, false) => (pinned.to_string(), "rapier".to_string()),
                 _ => (String::new(), name(model).to_string()),
             };
             let sc = scene(model, [width, 0.1], [0.0, -g], 0.5, mu, &disks, &extra);

@@ -149,10 +149,6 @@ impl Rapier {
             .linvel(Vector::new(s.vx, s.vy))
             .can_sleep(false) // a sleeping body ignores forces; the surge must move it
             .ccd_enabled(true)
-            // Speculative contacts as far as the disks close in one step: rapier's own
-            // prediction (2 % of the smallest disk) misses a contact that begins within the
-            // step, which then starts as an overlap as deep as the step's travel.
-            .soft_ccd_prediction(p.radius)
             .build();
         let handle = w.bodies.insert(body);
         let collider = ColliderBuilder::ball(p.radius)

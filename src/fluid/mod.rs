@@ -601,10 +601,17 @@ impl Fluid {
         if let Some(b) = &self.boundary {
             for side in Side::ALL {
                 for (k, face) in b.faces(side).iter().enumerate() {
-                    if let boundary::Face::Open { .. } = face {
+                    if let boundary::Face::Open { phi_in, .. } = *face {
+                        // below a reservoir's level what crosses the face is its liquid
+                        // (boundary.rs): gas inside must not take the head difference at
+                        // its own density, a jet √(ρ_l/ρ_g) times the liquid's speed
+                        let outside = if phi_in > 0.0 { self.rho_liquid } else { 0.0 };
                         let c = boundary::Boundary::cell(&g, side, k);
-                        self.pressure
-                            .set_boundary_face(side as usize, k, 2.0 / rho[c]);
+                        self.pressure.set_boundary_face(
+                            side as usize,
+                            k,
+                            2.0 / rho[c].max(outside),
+                        );
                     }
                 }
             }
