@@ -9,6 +9,8 @@
 
 mod common;
 
+use sieveflow::summary::Frame;
+
 // ---------------------------------------------------------------------------------------
 // Plane Poiseuille flow
 
@@ -184,65 +186,123 @@ fn a_flume_reaches_a_steady_flow_with_its_volume_balanced() {
 // ---------------------------------------------------------------------------------------
 // Reservoir level
 
-/// A 0.5 × 0.5 m box, 32² (h = 15.6 mm), water `start` deep, the right side open onto a
-/// reservoir at `level`; the level in the box, Σφ h² / width, over time.
-fn reservoir(start: f64, level: f64) -> (Vec<(f64, f64)>, f64) {
+/// How a box open onto a reservoir settles.
+struct Settling {
+    /// The first frame time the level is within a quarter cell of the reservoir's [s].
+    reached: Option<f64>,
+    /// The largest |level − reservoir level| from `settled` on, in cells.
+    worst: f64,
+    /// The liquid's and any fluid's largest speed over the run [m/s].
+    liquid_speed: f64,
+    speed: f64,
+    /// Σφ h² − V₀ − (in − out), relative (`common::balance_error`).
+    balance: f64,
+}
+
+/// A 1 × 0.5 m box (`nx` × nx/2 cells), water `start` deep (μ = 1e-3), the right side open
+/// onto a reservoir at `level`, the top open or closed, to `end`; the level in the box is
+/// Σφ h² / width, judged from `settled` on.
+fn reservoir(
+    nx: usize,
+    start: f64,
+    level: f64,
+    top_open: bool,
+    walls: &str,
+    end: f64,
+    settled: f64,
+) -> Settling {
+    let top = if top_open {
+        "top = { kind = \"open\" }\n"
+    } else {
+        ""
+    };
     let text = format!(
-        "[domain]\nsize = [0.5, 0.5]\ngravity = [0.0, -9.81]\n\
-         [time]\nend = 6.0\noutput_interval = 0.05\n\
-         [fluid]\ncells = [32, 32]\nwalls = \"no-slip\"\n\
+        "[domain]\nsize = [1.0, 0.5]\ngravity = [0.0, -9.81]\n\
+         [time]\nend = {end}\noutput_interval = 0.05\n\
+         [fluid]\ncells = [{nx}, {ny}]\nwalls = \"{walls}\"\n\
          liquid = {{ density = 1000.0, viscosity = 1e-3 }}\ngas = {{ density = 1.0, viscosity = 1.8e-5 }}\n\
-         [[fluid.liquid_boxes]]\nmin = [0.0, 0.0]\nmax = [0.5, {start}]\n\
-         [fluid.boundaries]\nright = {{ kind = \"open\", level = {level} }}\n"
+         [[fluid.liquid_boxes]]\nmin = [0.0, 0.0]\nmax = [1.0, {start}]\n\
+         [fluid.boundaries]\nright = {{ kind = \"open\", level = {level} }}\n{top}",
+        ny = nx / 2
     );
     let loaded = common::load_text(&text, &[]);
     let (_, frames) = common::run(&loaded);
+    let h = 1.0 / nx as f64;
     let v0 = frames[0].liquid_volume.unwrap();
-    let balance = common::balance_error(&frames, v0);
-    (
-        frames
+    let depth = |f: &Frame| f.liquid_volume.unwrap(); // Σφ h² over a width of 1 m
+    let peak =
+        |speed: fn(&Frame) -> Option<f64>| frames.iter().filter_map(speed).fold(0.0, f64::max);
+    Settling {
+        reached: frames
             .iter()
-            .map(|f| (f.t, f.liquid_volume.unwrap() / 0.5))
-            .collect(),
-        balance,
-    )
+            .find(|f| (depth(f) - level).abs() < 0.25 * h)
+            .map(|f| f.t),
+        worst: frames
+            .iter()
+            .filter(|f| f.t >= settled)
+            .map(|f| (depth(f) - level).abs() / h)
+            .fold(0.0, f64::max),
+        liquid_speed: peak(|f| f.max_liquid_speed),
+        speed: peak(|f| f.max_speed),
+        balance: common::balance_error(&frames, v0),
+    }
 }
 
+/// The targets for one run: from `settled` on the level stays within a quarter cell; the
+/// volume balances to 1e-10 of what passed; and the liquid is never faster than the head
+/// difference Δh = |start − level| can drive. Steady, a fall through Δh gives √(2 g Δh)
+/// (Torricelli); the start is a dam break of height Δh (the reservoir's head is set against
+/// the box at once), whose fastest liquid, the front on a dry bed, moves at 2 √(g Δh)
+/// (Ritter 1892), √2 times Torricelli's: the bound asserted.
+fn judge(label: &str, s: &Settling, start: f64, level: f64) {
+    let torricelli = (2.0 * 9.81 * (start - level).abs()).sqrt();
+    let ritter = 2.0 * (9.81 * (start - level).abs()).sqrt();
+    eprintln!(
+        "{label}: within a quarter cell from t = {:?} s, then at most {:.3} cells off; \
+         fastest liquid {:.3} m/s = {:.2} √(2gΔh), any fluid {:.3} m/s; balance {:.1e}",
+        s.reached,
+        s.worst,
+        s.liquid_speed,
+        s.liquid_speed / torricelli,
+        s.speed,
+        s.balance
+    );
+    assert!(s.worst < 0.25, "{label}: {} cells off the level", s.worst);
+    assert!(
+        s.liquid_speed <= ritter,
+        "{label}: liquid at {} m/s, more than 2√(gΔh) = {ritter}",
+        s.liquid_speed
+    );
+    assert!(s.balance < 1e-10, "{label}: volume balance {:e}", s.balance);
+}
+
+/// The set-up a user runs: 128 × 64 (h = 7.8 mm), the top open, no-slip walls, draining
+/// 0.3 → 0.2 m and filling 0.15 → 0.25 m, to 6 s (sloshing periods ≈ 1 s).
 #[test]
 fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
-    let h = 0.5 / 32.0;
     for (start, level) in [(0.3, 0.2), (0.15, 0.25)] {
-        let (levels, balance) = reservoir(start, level);
-        let late: Vec<f64> = levels
-            .iter()
-            .filter(|(t, _)| *t >= 4.0)
-            .map(|l| l.1)
-            .collect();
-        let (lo, hi) = late
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            });
-        let last = levels.last().unwrap().1;
-        // the first time the level is within a quarter cell, and the largest departure after 4 s
-        let reached = levels
-            .iter()
-            .find(|l| (l.1 - level).abs() < 0.25 * h)
-            .map(|l| l.0);
-        let worst = (lo - level).abs().max((hi - level).abs());
-        eprintln!(
-            "reservoir {start} → {level} m: within a quarter cell from t = {reached:?} s; at 6 s \
-             {last:.5} m ({:+.3} cells); over 4–6 s within [{lo:.5}, {hi:.5}], at most {:.3} \
-             cells off; balance {balance:.1e}",
-            (last - level) / h,
-            worst / h
-        );
-        // Sloshing periods are about 0.7 s: after 4 s the level stays within a quarter cell.
-        assert!(
-            worst < 0.25 * h,
-            "level {lo}..{hi} over 4–6 s, target {level}"
-        );
-        assert!(balance < 1e-10, "volume balance {balance:e}");
+        let s = reservoir(128, start, level, true, "no-slip", 6.0, 3.0);
+        judge(&format!("128 × 64, {start} → {level} m"), &s, start, level);
+    }
+}
+
+/// The same over grids 32 × 16 to 256 × 128, the top open and closed, no-slip and
+/// free-slip walls, to 12 s (about 25 minutes, 2 of them per 256 × 128 run).
+#[test]
+#[ignore = "long: 32 runs up to 256 × 128, about 25 minutes"]
+fn a_reservoir_settles_on_every_grid_with_either_top_and_either_wall() {
+    for nx in [32, 64, 128, 256] {
+        for (start, level) in [(0.3, 0.2), (0.15, 0.25)] {
+            for top_open in [true, false] {
+                for walls in ["no-slip", "free-slip"] {
+                    let s = reservoir(nx, start, level, top_open, walls, 12.0, 3.0);
+                    let top = if top_open { "open" } else { "closed" };
+                    let label =
+                        format!("{nx} × {}, {start} → {level} m, {top} top, {walls}", nx / 2);
+                    judge(&label, &s, start, level);
+                }
+            }
+        }
     }
 }
 
