@@ -279,3 +279,197 @@ fn every_fed_particle_is_accounted_for_and_a_seed_gives_the_same_feed() {
     };
     assert_ne!(sizes(&frames), sizes(&other), "seed 2 gave the same places");
 }
+
+/// The sieve a user writes with no `[solver]` table (docs/validation.md, "Sieving at the
+/// defaults"): a 0.6 × 0.3 m flume, 144 × 72 cells (h = 4.2 mm), water 0.2 m deep entering
+/// at `inflow` and leaving into a reservoir at the same level; a column of six rigid
+/// trapping disks (k = 10⁷ N/m², σ = 1200 kg/m³) of 50 mm less the gap, from the floor to
+/// the lid, gaps `gap` between them and to the floor; fed for 2.5 s, 8 a second each,
+/// particles `ratio` × gap across and gap/2.5 across (1050 kg/m³), restitution and
+/// friction 0.3; `seed` seeds the large ones' feed (the small ones' is seed + 100).
+fn sieve_at_the_defaults(model: &str, ratio: f64, gap: f64, inflow: f64, seed: u64) -> String {
+    let (large, small, disk) = (ratio * gap, gap / 2.5, 0.05 - gap);
+    let mut s = format!(
+        r#"title = "a rigid sieve at the defaults"
+[domain]
+size = [0.6, 0.3]
+gravity = [0.0, -9.81]
+[time]
+end = 4.0
+output_interval = 0.05
+[fluid]
+cells = [144, 72]
+walls = "no-slip"
+liquid = {{ density = 1000.0, viscosity = 1.0e-3 }}
+gas = {{ density = 1.0, viscosity = 1.8e-5 }}
+[[fluid.liquid_boxes]]
+min = [0.0, 0.0]
+max = [0.6, 0.2]
+[fluid.boundaries]
+left = {{ kind = "inflow", velocity = {inflow}, span = [0.0, 0.2] }}
+right = {{ kind = "open", level = 0.2 }}
+top = {{ kind = "open" }}
+[contact]
+model = "{model}"
+restitution = 0.3
+friction = 0.3
+[trapping]
+diameter = {disk}
+density = 1200.0
+stiffness = 1.0e7
+damping_ratio = 0.7071068
+rest_length = 0.0
+initial_sag = true
+[[feeds]]
+region = {{ min = [0.02, 0.01], max = [0.2, 0.18] }}
+rate = 8.0
+stop = 2.5
+diameter = {large}
+density = 1050.0
+velocity = "fluid"
+seed = {seed}
+[[feeds]]
+region = {{ min = [0.02, 0.01], max = [0.2, 0.18] }}
+rate = 8.0
+stop = 2.5
+diameter = {small}
+density = 1050.0
+velocity = "fluid"
+seed = {small_seed}
+[filter]
+size_bins = [{lo}, {gap}, {hi}]
+"#,
+        lo = small / 2.0,
+        hi = 1.5 * large,
+        small_seed = seed + 100,
+    );
+    for k in 0..6 {
+        let y = gap + 0.5 * disk + k as f64 * 0.05;
+        s += &format!("[[particles]]\nkind = \"trapping\"\ncenter = [0.35, {y}]\n");
+    }
+    s
+}
+
+/// At the defaults, with either contact model, the sieve holds every particle larger than
+/// its gaps that reaches it, 5 % and 200 % over the gap, at the fastest inflow of the
+/// stress family (0.5 m/s), and no two disks overlap past the summary's bound.
+#[test]
+fn a_rigid_sieve_at_the_defaults_holds_every_particle_larger_than_its_gaps() {
+    let runs = [
+        ("rapier", 1.05),
+        ("rapier", 3.0),
+        ("dem", 1.05),
+        ("dem", 3.0),
+    ];
+    let results: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = runs
+            .iter()
+            .map(|&(model, ratio)| {
+                scope.spawn(move || {
+                    let text = sieve_at_the_defaults(model, ratio, 0.01, 0.5, 1);
+                    let loaded = common::load_text(&text, &[]);
+                    let (sim, frames) = common::run(&loaded);
+                    (
+                        filtration(frames.last().unwrap()).clone(),
+                        sim.contact_overlap(),
+                    )
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for ((model, ratio), (end, overlap)) in runs.iter().zip(&results) {
+        let large = &end.grade_efficiency[1];
+        let overlap = overlap
+            .as_ref()
+            .expect("a run with particles reports its overlap");
+        println!(
+            "{model}, {ratio} × the gap: {} of {} held, deepest overlap {:.2} % of the smaller \
+             radius (bound {:.0} %)",
+            large.captured,
+            large.reached,
+            100.0 * overlap.fraction,
+            100.0 * overlap.bound
+        );
+        assert_eq!(
+            large.captured, large.reached,
+            "{model}, {ratio}: a particle larger than the gap passed"
+        );
+        assert!(
+            large.reached >= 5,
+            "{model}, {ratio}: only {} reached the sieve",
+            large.reached
+        );
+        assert!(!overlap.exceeded, "{model}, {ratio}: overlap {overlap:?}");
+    }
+}
+
+/// The stress family of the sieve at the defaults (docs/validation.md, "Sieving at the
+/// defaults", the table): each model at particle/gap ratios 1.05 to 3 and inflows 0.1 to
+/// 0.5 m/s with 10 mm gaps (particles 2.5 to 7.2 cells across), two more seeds at the
+/// hardest (1.05, 0.5 m/s), and particles of 1 cell (4 mm gaps) and 7.9 cells (11 mm gaps,
+/// ratio 3). Asserted: every particle larger than the gap that reaches the sieve is held,
+/// except at 1 cell, where the gap is 4 mm and a particle 0.2 mm over it parts the sieve's
+/// springs (k = 10⁷ N/m²) by as much: the sieve is not rigid at that scale
+/// (docs/validation.md, "Sieving at the defaults").
+#[test]
+#[ignore = "long: 38 runs, about 12 minutes"]
+fn a_rigid_sieve_at_the_defaults_over_ratios_inflows_and_sizes() {
+    let mut runs = Vec::new();
+    for model in ["rapier", "dem"] {
+        for ratio in [1.05, 1.2, 1.5, 2.0, 3.0] {
+            for inflow in [0.1, 0.3, 0.5] {
+                runs.push((model, ratio, 0.01, inflow, 1));
+            }
+        }
+        runs.push((model, 1.05, 0.01, 0.5, 2));
+        runs.push((model, 1.05, 0.01, 0.5, 3));
+        runs.push((model, 1.05, 0.004, 0.3, 1));
+        runs.push((model, 3.0, 0.011, 0.3, 1));
+    }
+    let h = 0.6 / 144.0;
+    println!("| model | ratio | gap [mm] | particle [cells] | inflow [m/s] | seed | held / reached | deepest overlap [% r] | warned |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut failed = Vec::new();
+    for pair in runs.chunks(2) {
+        let ends: Vec<_> = std::thread::scope(|scope| {
+            let handles: Vec<_> = pair
+                .iter()
+                .map(|&(model, ratio, gap, inflow, seed)| {
+                    scope.spawn(move || {
+                        let text = sieve_at_the_defaults(model, ratio, gap, inflow, seed);
+                        let (sim, frames) = common::run(&common::load_text(&text, &[]));
+                        (
+                            filtration(frames.last().unwrap()).clone(),
+                            sim.contact_overlap().unwrap(),
+                        )
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (&(model, ratio, gap, inflow, seed), (end, overlap)) in pair.iter().zip(&ends) {
+            let large = &end.grade_efficiency[1];
+            let cells = ratio * gap / h;
+            println!(
+                "| {model} | {ratio} | {:.0} | {cells:.1} | {inflow} | {seed} | {} / {} | {:.2} | {} |",
+                gap * 1e3,
+                large.captured,
+                large.reached,
+                100.0 * overlap.fraction,
+                if overlap.exceeded { "yes" } else { "no" }
+            );
+            let label = format!("{model}, ratio {ratio}, gap {gap}, {inflow} m/s, seed {seed}");
+            // At 1 cell (4 mm gaps) the sieve's springs part under a wedged particle by
+            // the 0.2 mm it is over the gap (docs/validation.md): not asserted there.
+            let held = large.captured == large.reached && large.reached > 0;
+            if !held && cells >= 2.0 {
+                failed.push(format!(
+                    "{label}: held {} of {}",
+                    large.captured, large.reached
+                ));
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
