@@ -109,7 +109,20 @@ fn parse(at: &str, before: &str, body: &str) -> Quote {
 
 /// The number at `path` in `v` (the module comment's language).
 fn resolve(v: &Value, path: &str) -> Result<f64, String> {
-    let segments: Vec<&str> = path.split('.').collect();
+    // dots inside a selector (`[t=0.5..1]`) do not separate keys
+    let (mut segments, mut depth, mut start) = (Vec::new(), 0, 0);
+    for (k, c) in path.char_indices() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            '.' if depth == 0 => {
+                segments.push(&path[start..k]);
+                start = k + 1;
+            }
+            _ => {}
+        }
+    }
+    segments.push(&path[start..]);
     walk(v, &segments)
 }
 
