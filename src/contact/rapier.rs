@@ -58,10 +58,6 @@ pub struct Rapier {
     size: [f64; 2],
     /// The last step [s] (contact impulses → forces).
     last_dt: f64,
-    /// Each slot's free motion over the step being taken (`solver.spring = "exact"`): a
-    /// disk no contact touched ends exactly there. A work buffer, rebuilt every step.
-    #[serde(skip)]
-    free_end: Vec<BodyState>,
 }
 
 /// Walls are thick fixed boxes outside the domain, so nothing tunnels through them; an
@@ -138,7 +134,6 @@ impl Rapier {
             friction: mu,
             size,
             last_dt: 0.0,
-            free_end: Vec::new(),
         };
         for slot in 0..particles.len() {
             rapier.add_body(particles, slot);
@@ -183,12 +178,10 @@ impl Rapier {
 
     /// Free motion over the step, as the module comment says; rapier adds the contacts.
     fn hand_free_motion_to_rapier(&mut self, particles: &Particles, gravity: [f64; 2], dt: f64) {
-        self.free_end.clear();
         for (slot, &(handle, _)) in self.bodies.iter().enumerate() {
             let p = particles.props(slot);
             let a = p.acceleration(gravity, particles.fluid_force(slot));
             let end = p.free_motion(particles.state(slot), a, dt);
-            self.free_end.push(end);
             let b = &mut self.world.bodies[handle];
             if let Some(t) = p.tether {
                 // Over a step, a tethered disk answers an impulse J as backward Euler on
@@ -245,16 +238,7 @@ impl Engine for Rapier {
         }
         self.world.step();
         for slot in 0..self.bodies.len() {
-            let mut state = self.body_state(slot);
-            // Untouched by any contact (its velocity is the one handed in, bit for bit):
-            // the free motion's own end, not rapier's re-integration of it in substeps,
-            // whose round-off would make a free disk's path depend on their number.
-            if let Some(end) = self.free_end.get(slot) {
-                if (state.vx, state.vy, state.omega) == (end.vx, end.vy, end.omega) {
-                    (state.x, state.y) = (end.x, end.y);
-                }
-            }
-            particles.set_state(slot, state);
+            particles.set_state(slot, self.body_state(slot));
         }
     }
 

@@ -119,11 +119,11 @@ pub fn where_fastest(f: &Fluid) -> (f64, usize, usize, f64, f64) {
 }
 
 /// Overlap each contact model allows in these scenes. Measured, the largest over 600 random
-/// scenes (two runs of 300, `PROPTEST_CASES=300 STRESS_VERBOSE=1`, rapier then at 30 Hz and 4
-/// substeps): rapier 0.007 (r1 + r2) between disks and 0.033 r at a wall; the DEM 0.0019
-/// and 0.0074 r (docs/validation.md, "Stability under stress"). Allowed: rapier's impact overlap is at most one step's approach
+/// scenes (two runs of 300, `PROPTEST_CASES=300 STRESS_VERBOSE=1`): rapier 0.007 (r1 + r2)
+/// between disks and 0.033 r at a wall; the DEM 0.0019 and 0.0074 r (docs/validation.md,
+/// "Stability under stress"). Allowed: rapier's impact overlap is at most one step's approach
 /// v_n Δt (≤ 7 m/s × 1 ms against r1 + r2 ≥ 0.06 m) plus its soft contact's static
-/// F/(m_eff (2π f)²), at most 0.55 mm per disk weight (f is never below 30 Hz,
-/// `case::resolve`); the DEM's ≤ 1 % d at its reference speed (√2 % head-on).
+/// F/(m_eff (2π·30 Hz)²) ≈ 0.55 mm per disk weight; the DEM's ≤ 1 % d at its reference
+/// speed (√2 % head-on).
 pub const RAPIER_ALLOWED: f64 = 0.1;
 pub const DEM_ALLOWED: f64 = 0.03;
