@@ -249,8 +249,8 @@ impl ContactOverlap {
         format!(
             "warning: two disks overlapped by {:.3} mm ({:.1} % of the smaller radius, \
              bound {:.0} %) at t = {:.4} s: the contacts are too soft for the load, so a disk \
-             may pass a gap narrower than itself (raise solver.rapier_contact_frequency, or use \
-             contact.model = \"dem\")",
+             may pass a gap narrower than itself (with rapier set solver.rapier_substeps = 8 or \
+             raise solver.rapier_contact_frequency; or use contact.model = \"dem\")",
             self.depth * 1e3,
             100.0 * self.fraction,
             100.0 * self.bound,

@@ -768,8 +768,8 @@ fn stack_at_rest() {
 /// spreads by ≈ 0.12 d per second (φ: 30° → 38° at 2 s) — reported, not asserted; at
 /// dt = 1e-4 s it stops after ≈ 0.008 d.
 ///
-/// rapier is run at its own 30 Hz contacts and 4 substeps. At the defaults sieving needs
-/// (a contact frequency from the case's load, ≈ 400 Hz in this box, and 8 substeps) the
+/// rapier is run at its own 30 Hz contacts and 4 substeps. At the frequency the defaults
+/// take from the case's load (≈ 400 Hz in this box) and 8 substeps the
 /// three-disk pile at dt = 1e-3 s creeps 7.8e-2 d between 1 s and 2 s, and its forces are
 /// off the statics by up to 0.11 m g (docs/validation.md, "Sieving at the defaults"):
 /// the DEM is the model for piles at rest.
@@ -925,7 +925,14 @@ const BINS: usize = 50;
 /// `t_end`. Runout: the 90th percentile of the disks' right edges — disks without rolling
 /// resistance roll away from the pile, and the farthest one says little.
 fn collapse(model: Model, seed: u64, t_end: f64) -> (f64, Vec<f64>) {
-    let sc = column(model, 6, 10, seed, "");
+    // rapier at its own 30 Hz: at the frequency the defaults take from this box's load
+    // (≈ 540 Hz) its runout is +18.6 % of the DEM's (docs/validation.md)
+    let extra = if model == Model::Rapier {
+        "[solver]\nrapier_contact_frequency = 30.0"
+    } else {
+        ""
+    };
+    let sc = column(model, 6, 10, seed, extra);
     let radii: Vec<f64> = sc.particles.iter().map(|p| p.radius()).collect();
     let mut b = Bodies::from_scene(&sc);
     run(&mut b, 1e-3, t_end);

@@ -290,7 +290,13 @@ fn judge(label: &str, s: &Settling, start: f64, level: f64, splashes: bool) {
 fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
     for (start, level) in [(0.3, 0.2), (0.15, 0.25)] {
         let s = reservoir(128, start, level, true, "no-slip", 6.0, 3.0);
-        judge(&format!("128 × 64, {start} → {level} m"), &s, start, level, false);
+        judge(
+            &format!("128 × 64, {start} → {level} m"),
+            &s,
+            start,
+            level,
+            false,
+        );
     }
 }
 

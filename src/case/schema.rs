@@ -285,10 +285,10 @@ pub struct SolverSpec {
     pub rim_momentum: bool,
 }
 
-/// Eight: a disk wedged between two trapping disks converges its three contacts in eight
-/// TGS substeps, not in four (docs/validation.md, "Sieving at the defaults").
+/// rapier's own four; a disk wedged between two trapping disks converges its three
+/// contacts better in eight (docs/validation.md, "Sieving at the defaults").
 fn default_rapier_substeps() -> usize {
-    8
+    4
 }
 
 fn default_rim_momentum() -> bool {
