@@ -417,7 +417,7 @@ fn a_rigid_sieve_at_the_defaults_holds_every_particle_larger_than_its_gaps() {
 /// springs (k = 10⁷ N/m²) by as much: the sieve is not rigid at that scale
 /// (docs/validation.md, "Sieving at the defaults").
 #[test]
-#[ignore = "long: 38 runs, about 12 minutes"]
+#[ignore = "long: 38 runs, about 15 minutes"]
 fn a_rigid_sieve_at_the_defaults_over_ratios_inflows_and_sizes() {
     let mut runs = Vec::new();
     for model in ["rapier", "dem"] {
