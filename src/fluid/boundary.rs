@@ -18,6 +18,7 @@
 //!   - below a reservoir's level, its long-wave impedance: p_b + ρ_l c u_n, c = √(|g| level),
 //!     the pressure of a wave leaving into the reservoir (a radiation condition), so the
 //!     box's sloshing is not reflected back at a fixed level.
+//!
 //! Below a reservoir's level the face's coefficient in the projection takes at least the
 //! liquid's density: what crosses it is the reservoir's liquid, and gas in the cell inside
 //! would otherwise take the head difference as a jet √(ρ_l/ρ_g) times the liquid's speed.
