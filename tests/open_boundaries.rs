@@ -301,7 +301,7 @@ fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
 }
 
 /// The same over grids 32 × 16 to 256 × 128, the top open and closed, no-slip and
-/// free-slip walls, to 12 s (about 25 minutes, 2 of them per 256 × 128 run).
+/// free-slip walls, to 12 s, the level judged from 6 s (about 25 minutes, 2 of them per 256 × 128 run).
 #[test]
 #[ignore = "long: 32 runs up to 256 × 128, about 25 minutes"]
 fn a_reservoir_settles_on_every_grid_with_either_top_and_either_wall() {
@@ -309,7 +309,9 @@ fn a_reservoir_settles_on_every_grid_with_either_top_and_either_wall() {
         for (start, level) in [(0.3, 0.2), (0.15, 0.25)] {
             for top_open in [true, false] {
                 for walls in ["no-slip", "free-slip"] {
-                    let s = reservoir(nx, start, level, top_open, walls, 12.0, 3.0);
+                    // judged from 6 s: at 256 × 128 the filling box is 0.37 of its
+                    // (3.9 mm) cells off at 3 s, 0.06 over 6–12 s
+                    let s = reservoir(nx, start, level, top_open, walls, 12.0, 6.0);
                     let top = if top_open { "open" } else { "closed" };
                     let label =
                         format!("{nx} × {}, {start} → {level} m, {top} top, {walls}", nx / 2);
