@@ -301,7 +301,8 @@ fn a_box_open_onto_a_reservoir_drains_or_fills_to_its_level() {
 }
 
 /// The same over grids 32 × 16 to 256 × 128, the top open and closed, no-slip and
-/// free-slip walls, to 12 s, the level judged from 6 s (about 25 minutes, 2 of them per 256 × 128 run).
+/// free-slip walls, to 12 s, the level judged from 6 s (about 25 minutes, 2 of them per
+/// 256 × 128 run).
 #[test]
 #[ignore = "long: 32 runs up to 256 × 128, about 25 minutes"]
 fn a_reservoir_settles_on_every_grid_with_either_top_and_either_wall() {
