@@ -9,7 +9,7 @@
 mod common;
 
 use serde_json::Value;
-use sieveflow::summary::{FiltrationFrame, Frame};
+use sieveflow::summary::{ContactOverlap, FiltrationFrame, Frame};
 use std::collections::BTreeSet;
 
 /// The sieve's gap [m].
@@ -350,6 +350,22 @@ size_bins = [{lo}, {gap}, {hi}]
     s
 }
 
+/// [`sieve_at_the_defaults`] run to its end: the filter's last frame and the run's overlap.
+fn run_sieve_at_the_defaults(
+    model: &str,
+    ratio: f64,
+    gap: f64,
+    inflow: f64,
+    seed: u64,
+) -> (FiltrationFrame, ContactOverlap) {
+    let text = sieve_at_the_defaults(model, ratio, gap, inflow, seed);
+    let (sim, frames) = common::run(&common::load_text(&text, &[]));
+    let overlap = sim
+        .contact_overlap()
+        .expect("a run with particles reports its overlap");
+    (filtration(frames.last().unwrap()).clone(), overlap)
+}
+
 /// At the defaults, with either contact model, the sieve holds every particle larger than
 /// its gaps that reaches it, 5 % and 200 % over the gap, at the fastest inflow of the
 /// stress family (0.5 m/s); with the DEM no two disks overlap past the summary's bound.
@@ -365,24 +381,13 @@ fn a_rigid_sieve_at_the_defaults_holds_every_particle_larger_than_its_gaps() {
         let handles: Vec<_> = runs
             .iter()
             .map(|&(model, ratio)| {
-                scope.spawn(move || {
-                    let text = sieve_at_the_defaults(model, ratio, 0.01, 0.5, 1);
-                    let loaded = common::load_text(&text, &[]);
-                    let (sim, frames) = common::run(&loaded);
-                    (
-                        filtration(frames.last().unwrap()).clone(),
-                        sim.contact_overlap(),
-                    )
-                })
+                scope.spawn(move || run_sieve_at_the_defaults(model, ratio, 0.01, 0.5, 1))
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for ((model, ratio), (end, overlap)) in runs.iter().zip(&results) {
         let large = &end.grade_efficiency[1];
-        let overlap = overlap
-            .as_ref()
-            .expect("a run with particles reports its overlap");
         println!(
             "{model}, {ratio} × the gap: {} of {} held, deepest overlap {:.2} % of the smaller \
              radius (bound {:.0} %)",
@@ -440,14 +445,7 @@ fn a_rigid_sieve_at_the_defaults_over_ratios_inflows_and_sizes() {
             let handles: Vec<_> = pair
                 .iter()
                 .map(|&(model, ratio, gap, inflow, seed)| {
-                    scope.spawn(move || {
-                        let text = sieve_at_the_defaults(model, ratio, gap, inflow, seed);
-                        let (sim, frames) = common::run(&common::load_text(&text, &[]));
-                        (
-                            filtration(frames.last().unwrap()).clone(),
-                            sim.contact_overlap().unwrap(),
-                        )
-                    })
+                    scope.spawn(move || run_sieve_at_the_defaults(model, ratio, gap, inflow, seed))
                 })
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap()).collect()

@@ -143,6 +143,13 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
     let feeds = super::feeds::resolve_feeds(file, size, end_time)?;
     let filter = super::feeds::resolve_filter(file.filter.as_ref(), size, &particles, &feeds)?;
     let c = &file.contact;
+    // The defaults of either contact model are set by every disk the run can hold, fed
+    // ones too.
+    let every_disk = || {
+        let mut all = particles.clone();
+        all.extend(super::feeds::extreme_particles(&feeds));
+        all
+    };
     let model = match c.model {
         schema::ContactModel::Rapier => ContactModel::Rapier(RapierParams {
             spring: match file.solver.spring {
@@ -153,8 +160,7 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
             contact_frequency: match file.solver.rapier_contact_frequency {
                 Some(f) => f,
                 None => {
-                    let mut all = particles.clone();
-                    all.extend(super::feeds::extreme_particles(&feeds));
+                    let all = every_disk();
                     let lightest = all
                         .iter()
                         .map(|p| p.density * std::f64::consts::FRAC_PI_4 * p.diameter.powi(2))
@@ -167,10 +173,7 @@ pub fn resolve(file: &CaseFile) -> Result<Scene, CaseError> {
             },
         }),
         schema::ContactModel::Dem => {
-            // The rule is set by every disk the run can hold, fed ones too.
-            let mut all = particles.clone();
-            all.extend(super::feeds::extreme_particles(&feeds));
-            ContactModel::Dem(resolve_dem(c, size, gravity, max_dt, &all)?)
+            ContactModel::Dem(resolve_dem(c, size, gravity, max_dt, &every_disk())?)
         }
     };
     Ok(Scene {
@@ -206,7 +209,7 @@ fn reference_load(
 ) -> f64 {
     let g_norm = g[0].hypot(g[1]);
     let head = if g_norm > 0.0 {
-        (g[0].abs() * size[0] + g[1].abs() * size[1]) / g_norm
+        height_along(size, g, g_norm)
     } else {
         0.0
     };
@@ -230,6 +233,12 @@ fn reference_load(
     liquid.max(densest_solid) * g_norm * head + liquid * inflow * inflow
 }
 
+/// The box's extent along g [m], g of norm `g_norm` > 0: the deepest head it holds, the
+/// longest free fall across it.
+fn height_along(size: [f64; 2], g: [f64; 2], g_norm: f64) -> f64 {
+    (g[0].abs() * size[0] + g[1].abs() * size[1]) / g_norm
+}
+
 /// Most DEM sub-steps allowed per time step (`time.max_dt`).
 pub const MAX_DEM_SUBSTEPS: f64 = 1.0e6;
 
@@ -248,7 +257,7 @@ fn dem_reference_speed(
     let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
     let mut v: f64 = 0.1;
     if gn > 0.0 {
-        let fall = (g[0].abs() * size[0] + g[1].abs() * size[1]) / gn;
+        let fall = height_along(size, g, gn);
         v = v.max((2.0 * gn * fall).sqrt());
     }
     for p in particles {
